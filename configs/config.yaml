@@ -24,6 +24,7 @@ run:
   max_steps: 0
   output: true
   checkpoint_every: 10        # write DIR/checkpoint.npz every N frames (0 = never); sphframe resume DIR continues
+  neighbour_list: true       # the force pass reuses the pairs the KGC matrix pass found (same positions)
   guard_every: 20            # stability guard: check the fluid every N steps (0 = off)
   guard_energy_tolerance: 0.05  # stability guard: energy above initial + work of gravity and excitation, over M g d
   guard_density_band: 0.3    # largest allowed |rho/rho0 - 1| (DualSPHysics' default limits 700-1300 kg/m^3)

@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphframe.codegen import Term
-from sphframe.lattice import plate_interior, plate_outline, wall_layers
+from sphframe.lattice import plate_interior, plate_outline, plate_outline_normals, wall_layers
 from plugins.geometries import Plate
 from sphframe.registry import Param, Plugin, register
 from sphframe.state import WALL_DUMMY, WALL_DYNAMIC, WALL_REPULSIVE
@@ -76,7 +76,8 @@ class DynamicBoundary(Boundary):
         return rho0 if self.p["clamp"] else -np.inf
 
 
-def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cutoff: float = 1.5) -> Term:
+def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cutoff: float = 1.5,
+                   approach_gain: float = 0.0) -> Term:
     """Soft repulsive force of the coupled dynamic solid boundary (Liu, Shao & Chang 2012,
     Sci. China Tech. Sci. 55:244; REFERENCE.md section 3), on fluid particle i from wall particle j,
     an acceleration (force per unit mass) added to eq. (2):
@@ -88,13 +89,16 @@ def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cu
     Secondary sources give r_c = 1.5 dx; the repulsive-only wall keeps that. Where dummy particles
     carry the wall pressure (cdsbt), r_c is the rest distance of the first fluid row (see
     :class:`CoupledDynamicBoundary`).
+
+    ``approach_gain`` beta > 0 (cdsbt only, an addition of this code, not in the paper) adds a contact
+    term for particles that approach the wall: k c0^2 becomes k c0^2 + beta u_n^2 with
+    u_n = max(0, -(u_i - u_j) . n_j) the normal speed towards wall particle j, n_j its wall normal
+    towards the fluid (``nx_ref``, ``ny_ref`` turned with the tank by ``rep_c``, ``rep_s``; the
+    diagonal at a plate's corner; x_ij / r where a particle has no normal). It is zero at rest and for tangential flow, and it
+    only takes energy out (it acts while the particle closes in); over the barrier it reduces u_n^2
+    by about exp(-0.144 beta) on the weakest path.
     """
-    return Term(
-        name="repulsive_force",
-        doc=repulsive_term.__doc__ or "",
-        reason="boundary has repulsive wall particles",
-        on_repulsive=True,
-        pair="""
+    pair = """
             if r < rep_range:
                 gam = r * rep_inv_h
                 if gam <= 2.0 / 3.0:
@@ -108,9 +112,34 @@ def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cu
                 fr = rep_coef * (1.0 - r / rep_range) * fg / r2
                 acc_x += fr * xij
                 acc_y += fr * yij
-        """,
+        """
+    approach = """
+                nwx = nx_ref[j]
+                nwy = ny_ref[j]
+                if nwx * nwx + nwy * nwy > 0.25:
+                    nwx, nwy = rep_c * nwx - rep_s * nwy, rep_s * nwx + rep_c * nwy
+                else:
+                    nwx = xij / r
+                    nwy = yij / r
+                u_n = -((ui - u[j]) * nwx + (vi - v[j]) * nwy)
+                if u_n > 0.0:
+                    fa = rep_gain * u_n * u_n * (1.0 - r / rep_range) * fg / r2
+                    acc_x += fa * xij
+                    acc_y += fa * yij
+        """
+    constants = {"rep_range": cutoff * dx, "rep_inv_h": 1.0 / (0.75 * h), "rep_coef": coefficient * c0 * c0}
+    if approach_gain > 0:
+        pair += approach
+        constants.update(rep_gain=approach_gain, rep_c=1.0, rep_s=0.0)
+    return Term(
+        name="repulsive_force",
+        doc=repulsive_term.__doc__ or "",
+        reason="boundary has repulsive wall particles" + (" (with the approach contact term)" if approach_gain > 0 else ""),
+        on_repulsive=True,
+        pair=pair,
+        reads=("nx_ref", "ny_ref") if approach_gain > 0 else (),
         accumulators={"acc_x": "ax", "acc_y": "ay"},
-        constants={"rep_range": cutoff * dx, "rep_inv_h": 1.0 / (0.75 * h), "rep_coef": coefficient * c0 * c0},
+        constants=constants,
     )
 
 
@@ -204,16 +233,25 @@ class CoupledDynamicBoundary(Boundary):
     (the default, barrier 0.22 of the paper's k c0^2 against its 0.58) passes both and leaves water at
     rest exactly as quiet, since the force is zero at the rest distance whatever k.
 
-    k = 0.03 is not enough for the long case 1 at 0.3 rad and dx = 5 mm: a particle goes through the
-    floor (t = 1.1 s, and t = 1.7 s after a round-off change) at 1.2-1.3 m/s, just above the normal speed
-    the barrier stops, sqrt(2 x 0.072 x 0.03) c0 = 1.0 m/s at c0 = 15.9 m/s. Measured alternatives:
-    ``spacing`` = 0.5 with ``cutoff`` = 0.5 (rest distance dx/2, a = dx/4: barrier 0.26 k c0^2, twice the
-    repulsive particles) still lets one through at t = 4.07 s. k = 0.1 passes all five long stability
-    cases, but near sloping walls, where the lattice puts fluid particles inside the cut-off, it moves
-    the water: section A with baffle at rest reads P2 = 113 Pa against 146 Pa hydrostatic (-22 %, 99 Pa
-    if the force acts only on approaching particles), and the inertial and tank frames of case 1 then
-    differ by 16 % at P2 (3-7 % with k = 0.03). The default stays 0.03; ``boundary.coefficient=0.1``
-    is the setting for violent runs whose probes are not near a chamfer.
+    k = 0.03 alone is not enough for the long case 1 at 0.3 rad and dx = 5 mm: a particle went through
+    the floor (t = 1.1 s, and t = 1.7 s after a round-off change) at 1.2-1.3 m/s, just above the normal
+    speed the barrier stops, sqrt(2 x 0.072 x 0.03) c0 = 1.0 m/s at c0 = 15.9 m/s; and in the dam break
+    at dx = a/50 a small jet hitting the roof at 10 m/s bounced off with one particle expanded to
+    0.70 rho0. Measured alternatives: ``spacing`` = 0.5 with ``cutoff`` = 0.5 (rest distance dx/2,
+    a = dx/4: barrier 0.26 k c0^2, twice the repulsive particles) still let one through at t = 4.07 s.
+    k = 0.1 passed all five long stability cases, but near sloping walls, where the lattice puts fluid
+    particles inside the cut-off, it moves the water: section A with baffle at rest read P2 = 113 Pa
+    against 146 Pa hydrostatic (-22 %, 99 Pa if the force acts only on approaching particles), and the
+    inertial and tank frames of case 1 then differ by 16 % at P2 (3-7 % with k = 0.03).
+
+    What holds both is ``approach_gain`` beta = 20 (this code's addition, :func:`repulsive_term`): k c0^2
+    becomes k c0^2 + beta u_n^2 while a particle closes in on the wall at normal speed u_n. Water at rest
+    and flow along the wall (u_n = 0) feel exactly the paper's force, so nothing changes near the
+    chamfers; a fast particle meets a barrier that grows with its speed (over the barrier u_n^2 falls by
+    about exp(-0.144 beta) = 0.056, u_n by 4.2x, besides the base barrier). Measured (session 5, one run
+    each): all five long improved cases of tests/test_stability.py stable, among them case 1 at 0.3 rad
+    and dx = 5 mm to 4.6 s and the dam break at a/50 to 2.5 s; the default suite's sloshing, still tank
+    and frame tests unchanged. beta = 0 gives the paper's force alone.
 
     ``clamp``: the wall never pulls fluid in. The fluid-dummy pair pressure force is kept
     non-attractive (p_d / rho_d^2 >= - p_f / rho_f^2 in the pair, :class:`~sphframe.physics.PressureGradient`);
@@ -237,6 +275,8 @@ class CoupledDynamicBoundary(Boundary):
               "feels no repulsion)", low=0.1, high=3.0),
         Param("spacing", float, 1.0, "spacing of the repulsive particles along the wall in units of dx",
               low=0.25, high=1.0),
+        Param("approach_gain", float, 20.0, "beta of the contact term beta u_n^2 added to k c0^2 for particles "
+              "approaching the wall at normal speed u_n (0: the paper's force alone)", low=0.0, high=1000.0),
     )
     walls_continuity = False
     has_repulsive = True
@@ -249,13 +289,15 @@ class CoupledDynamicBoundary(Boundary):
         for plate in plates:  # repulsive particles on the exposed faces, dummies fill the plate
             out = plate_outline(plate.rect, spacing, plate.exposed)
             pxy, pn = plate_interior(plate.rect, dx, plate.exposed)
-            rep, rep_n = np.concatenate([rep, out]), np.concatenate([rep_n, np.zeros_like(out)])
+            rep, rep_n = np.concatenate([rep, out]), np.concatenate([rep_n, plate_outline_normals(plate.rect, out)])
             dummy, dummy_n = np.concatenate([dummy, pxy]), np.concatenate([dummy_n, pn])
         kinds = np.concatenate([np.full(len(rep), WALL_REPULSIVE), np.full(len(dummy), WALL_DUMMY)])
         return np.concatenate([rep, dummy]), kinds.astype(np.int64), np.concatenate([rep_n, dummy_n])
 
     def terms(self, c0: float, dx: float, h: float) -> list[Term]:
-        return [repulsive_term(c0, dx, h, self.p["coefficient"], self.p["cutoff"])] if self.p["coefficient"] > 0 else []
+        if self.p["coefficient"] == 0 and self.p["approach_gain"] == 0:
+            return []
+        return [repulsive_term(c0, dx, h, self.p["coefficient"], self.p["cutoff"], self.p["approach_gain"])]
 
     def interpolation(self) -> Term | None:
         return interpolation_term(self.p["hydrostatic"])

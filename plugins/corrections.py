@@ -38,7 +38,7 @@ class Correction(Plugin):
         return []
 
 
-KGC_FIELDS = ("kgc_l00", "kgc_l01", "kgc_l10", "kgc_l11", "kgc_det")
+KGC_FIELDS = ("kgc_l00", "kgc_l01", "kgc_l11", "kgc_det")  # L is symmetric: L_10 = L_01
 
 
 @register
@@ -89,7 +89,10 @@ class KernelGradientCorrection(Correction):
 
 
 def kgc_matrix_term(det_min: float) -> Term:
-    """Moment matrix M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij, its guarded inverse L_i and det M_i."""
+    """Moment matrix M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij, its guarded inverse L_i and det M_i.
+
+    grad_i W_ij = F(r) x_ij is parallel to x_ij, so M_i = - sum_j V_j F x_ij (x) x_ij is symmetric and
+    so is L_i: three entries are summed and stored (l00, l01 = l10, l11)."""
     return Term(
         name="kgc_matrix",
         doc=kgc_matrix_term.__doc__ or "",
@@ -98,29 +101,25 @@ def kgc_matrix_term(det_min: float) -> Term:
             vj = m_j / rho_j
             kl00 -= vj * xij * gx
             kl01 -= vj * yij * gx
-            kl10 -= vj * xij * gy
             kl11 -= vj * yij * gy
         """,
         finish="""
-            kdet = kl00 * kl11 - kl01 * kl10
+            kdet = kl00 * kl11 - kl01 * kl01
             kgdet = kdet
             if kdet > kgc_det_min:
                 kinv = 1.0 / kdet
                 ka = kl11 * kinv
                 kb = -kl01 * kinv
-                kc = -kl10 * kinv
                 kd = kl00 * kinv
                 kl00 = ka
                 kl01 = kb
-                kl10 = kc
                 kl11 = kd
             else:
                 kl00 = 1.0
                 kl01 = 0.0
-                kl10 = 0.0
                 kl11 = 1.0
         """,
-        accumulators={"kl00": "kgc_l00", "kl01": "kgc_l01", "kl10": "kgc_l10", "kl11": "kgc_l11", "kgdet": "kgc_det"},
+        accumulators={"kl00": "kgc_l00", "kl01": "kgc_l01", "kl11": "kgc_l11", "kgdet": "kgc_det"},
         constants={"kgc_det_min": det_min},
     )
 

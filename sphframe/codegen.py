@@ -150,12 +150,31 @@ for cy in range(max(cyi - 1, 0), min(cyi + 2, ncy)):
 """
 
 
+NEIGHBOUR_LIST = ("nbr_list", "nbr_count")
+NEIGHBOUR_MAX = "nbr_max"  # the list stride, an int in the loop (passed in cst as nbr_max_f)
+
+# the neighbour loop head of a pass that reuses the list recorded earlier in the step
+LIST_LOOP = """\
+for kk in range(nb_cnt):
+    j = nbr_list[nb_base + kk]
+    kind_j = kind[j]
+"""
+
+
 def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                 skip_repulsive: bool = False, only_kind: int | None = None,
-                periodic_x: bool = False) -> tuple[str, list[str], list[str]]:
+                periodic_x: bool = False, record_neighbours: bool = False,
+                use_neighbours: bool = False) -> tuple[str, list[str], list[str]]:
     """Source of one neighbour pass; returns (source, extra array args, constant names).
 
-    ``periodic_x``: minimum-image pairs across x = xmin and x = xmin + period (constant ``period_x``)."""
+    ``periodic_x``: minimum-image pairs across x = xmin and x = xmin + period (constant ``period_x``).
+    ``record_neighbours``: the pass also writes, for each particle i it visits, the indices j of every
+    particle within the support (all kinds) to ``nbr_list[i * nbr_max:]`` and their number to
+    ``nbr_count[i]`` (-1 if more than ``nbr_max``). ``use_neighbours``: the pass reads its pairs from
+    that list instead of scanning the cells (a particle with count -1 scans the cells); valid while
+    no position has changed since the recording pass. Neither is available with ``periodic_x``."""
+    if periodic_x and (record_neighbours or use_neighbours):
+        raise ValueError("neighbour lists are not available in periodic passes")
     kmod, kw, kwsrc = _func_ref(w_func)
     dmod, dd, ddsrc = _func_ref(dwdr_func)
     extra: list[str] = []
@@ -170,6 +189,9 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                 consts.append(c)
     if periodic_x:
         consts.append(PERIOD_CONSTANT)
+    if record_neighbours or use_neighbours:
+        extra += [a for a in NEIGHBOUR_LIST if a not in extra]
+        consts.append(NEIGHBOUR_MAX + "_f")
     accs: dict[str, str] = {}
     for t in terms:
         accs.update(t.accumulators)
@@ -190,6 +212,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     body.append("    rmin2 = 1e-12 * h * h\n")
     for k, c in enumerate(consts):
         body.append(f"    {c} = cst[{4 + k}]\n")
+    if record_neighbours or use_neighbours:
+        body.append(f"    {NEIGHBOUR_MAX} = int({NEIGHBOUR_MAX}_f)\n")
     body.append("    for i in prange(n):\n")
     if only_kind is not None:
         body.append(f"        if kind[i] != {int(only_kind)}:\n            continue\n")
@@ -208,7 +232,9 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     body.append(block("init", all_terms, 8))
     if fluid_terms and block("init", fluid_terms, 12):
         body.append("        if is_fluid_i:\n" + block("init", fluid_terms, 12))
-    body.append(textwrap.indent(PERIODIC_CELL_LOOP if periodic_x else CELL_LOOP, " " * 8))
+    if record_neighbours or use_neighbours:
+        body.append(f"        nb_base = i * {NEIGHBOUR_MAX}\n")
+        body.append("        nb_cnt = nbr_count[i]\n" if use_neighbours else "        nb_cnt = 0\n")
     pair_body = []  # the j-loop body, indented from column 0
     if not wall_wall:
         pair_body.append("if not is_fluid_i and kind_j != 0:\n    continue\n")
@@ -220,6 +246,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
             continue
         r = math.sqrt(r2)
         """))
+    if record_neighbours:
+        pair_body.append(f"if nb_cnt < {NEIGHBOUR_MAX}:\n    nbr_list[nb_base + nb_cnt] = j\nnb_cnt += 1\n")
     if rep_terms:
         pair_body.append("if kind_j == 2:\n    if is_fluid_i:\n")
         pair_body.append(block("pair", rep_terms, 8))
@@ -241,7 +269,16 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     pair_body.append(block("pair", all_terms, 0))
     if fluid_terms and block("pair", fluid_terms, 4):
         pair_body.append("if is_fluid_i:\n" + block("pair", fluid_terms, 4))
-    body.append(textwrap.indent("".join(pair_body), " " * (20 if periodic_x else 16)))
+    cell_loop = textwrap.indent(PERIODIC_CELL_LOOP if periodic_x else CELL_LOOP, " " * 8)
+    pairs = "".join(pair_body)
+    if use_neighbours:
+        body.append("        if nb_cnt >= 0:\n" + textwrap.indent(LIST_LOOP, " " * 12)
+                    + textwrap.indent(pairs, " " * 16) + "        else:\n"
+                    + textwrap.indent(cell_loop, "    ") + textwrap.indent(pairs, " " * 20))
+    else:
+        body.append(cell_loop + textwrap.indent(pairs, " " * (20 if periodic_x else 16)))
+    if record_neighbours:
+        body.append(f"        nbr_count[i] = nb_cnt if nb_cnt <= {NEIGHBOUR_MAX} else -1\n")
     body.append(block("finish", all_terms, 8))
     if fluid_terms and block("finish", fluid_terms, 12):
         body.append("        if is_fluid_i:\n" + block("finish", fluid_terms, 12))
@@ -313,16 +350,23 @@ class NeighbourPass:
 
 
 def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
-               skip_repulsive: bool = False, only_kind: int | None = None, period_x: float = 0.0) -> NeighbourPass:
+               skip_repulsive: bool = False, only_kind: int | None = None, period_x: float = 0.0,
+               record_neighbours: bool = False, use_neighbours: bool = False,
+               neighbour_max: int = 0) -> NeighbourPass:
     """Generate, cache and import the loop for ``terms``; compilation happens on first call.
 
     ``skip_repulsive``: neighbours of kind 2 (repulsive wall particles) take no part in the sums;
     ``only_kind``: the loop runs only for particles i of that kind; ``period_x`` > 0: periodic in x
-    with that period (the grid must be built with the same period).
+    with that period (the grid must be built with the same period); ``record_neighbours`` /
+    ``use_neighbours``: write / read the per-step neighbour list of at most ``neighbour_max``
+    entries per particle (see :func:`pass_source`).
     """
     fname = f"pass_{name}"
     periodic = period_x > 0
-    src, extra, consts = pass_source(fname, terms, w_func, dwdr_func, skip_repulsive, only_kind, periodic)
+    src, extra, consts = pass_source(fname, terms, w_func, dwdr_func, skip_repulsive, only_kind, periodic,
+                                     record_neighbours, use_neighbours)
     func = load_generated(src, fname)
     fixed = {PERIOD_CONSTANT: float(period_x)} if periodic else {}
+    if record_neighbours or use_neighbours:
+        fixed[NEIGHBOUR_MAX + "_f"] = float(neighbour_max)
     return NeighbourPass(name, list(terms), func, extra, consts, src, fixed)

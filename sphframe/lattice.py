@@ -151,6 +151,17 @@ def plate_outline(rect: tuple[float, float, float, float], spacing: float, expos
     return allp[np.sort(idx)]
 
 
+def plate_outline_normals(rect: tuple[float, float, float, float], pts: np.ndarray) -> np.ndarray:
+    """Unit outward normals of the rectangle (x0, y0, x1, y1) at points on its outline: the face's
+    normal, and the diagonal at a corner."""
+    x0, y0, x1, y1 = rect
+    tol = 1e-9 * max(x1 - x0, y1 - y0)
+    nx = np.where(np.abs(pts[:, 0] - x0) < tol, -1.0, 0.0) + np.where(np.abs(pts[:, 0] - x1) < tol, 1.0, 0.0)
+    ny = np.where(np.abs(pts[:, 1] - y0) < tol, -1.0, 0.0) + np.where(np.abs(pts[:, 1] - y1) < tol, 1.0, 0.0)
+    n = np.stack([nx, ny], axis=1)
+    return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+
+
 def inside_rectangles(pts: np.ndarray, rects: list[tuple[float, float, float, float]], margin: float) -> np.ndarray:
     """Mask of points within ``margin`` of any rectangle (x0, y0, x1, y1)."""
     mask = np.zeros(len(pts), dtype=bool)

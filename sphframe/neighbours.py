@@ -89,6 +89,15 @@ MIN_PERIODIC_CELLS = 3
 CELL_REACH = 2  # non-periodic grids: cells of support / CELL_REACH, CELL_REACH cells each way
 
 
+def neighbour_list_size(support_over_dx: float) -> int:
+    """Entries per particle of a recorded neighbour list: 1.5 times the pi (support / dx)^2 particles
+    in the support at rest, plus 8 (wall rows), 40 at h = 1.3 dx: 160 B per particle. Measured on the
+    improved dam break at dx = a/50 (to t = 1.2 s): median 21 entries, 99.9 % of the particles below 38,
+    2 of 5 000 above 40. A particle with more neighbours is marked and scans the cells: the list is
+    never truncated."""
+    return int(np.ceil(1.5 * np.pi * support_over_dx**2)) + 8
+
+
 class CellGrid:
     """A fixed uniform grid over the domain box, with preallocated sort buffers.
 

@@ -12,18 +12,17 @@ from numba import njit, prange
 
 from sphframe.codegen import Term
 
-KGC_READS = ("kgc_l00", "kgc_l01", "kgc_l10", "kgc_l11", "kgc_det")
-# L_i of particle i, or I where its support is cut by the free surface (det M_i < kgc_surface_det)
+KGC_READS = ("kgc_l00", "kgc_l01", "kgc_l11", "kgc_det")
+# L_i of particle i (symmetric: L_10 = L_01), or I where its support is cut by the free surface
+# (det M_i < kgc_surface_det)
 KGC_LOAD = """\
 if kgc_det[i] >= kgc_surface_det:
     cl00 = kgc_l00[i]
     cl01 = kgc_l01[i]
-    cl10 = kgc_l10[i]
     cl11 = kgc_l11[i]
 else:
     cl00 = 1.0
     cl01 = 0.0
-    cl10 = 0.0
     cl11 = 1.0
 """
 
@@ -48,7 +47,7 @@ class Continuity:
         if corrected:
             pair = """
                 if is_fluid_i:
-                    drho_acc += m_j * (uij * (cl00 * gx + cl01 * gy) + vij * (cl10 * gx + cl11 * gy))
+                    drho_acc += m_j * (uij * (cl00 * gx + cl01 * gy) + vij * (cl01 * gx + cl11 * gy))
                 else:
                     drho_acc += m_j * (uij * gx + vij * gy)
             """
@@ -112,13 +111,13 @@ class PressureGradient:
                 pii = m_j * pr_i
                 pjj = m_j * pr_j
                 gix = cl00 * gx + cl01 * gy
-                giy = cl10 * gx + cl11 * gy
+                giy = cl01 * gx + cl11 * gy
                 if kind_j != 0:
                     gjx = gix
                     gjy = giy
                 elif kgc_det[j] >= kgc_surface_det:
                     gjx = kgc_l00[j] * gx + kgc_l01[j] * gy
-                    gjy = kgc_l10[j] * gx + kgc_l11[j] * gy
+                    gjy = kgc_l01[j] * gx + kgc_l11[j] * gy
                 else:
                     gjx = gx
                     gjy = gy
@@ -129,7 +128,7 @@ class PressureGradient:
             pair = head + textwrap.dedent("""
                 pij = m_j * (pr_i + pr_j)
                 acc_x -= pij * (cl00 * gx + cl01 * gy)
-                acc_y -= pij * (cl10 * gx + cl11 * gy)
+                acc_y -= pij * (cl01 * gx + cl11 * gy)
             """)
         else:
             pair = head + textwrap.dedent("""

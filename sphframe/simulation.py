@@ -19,7 +19,7 @@ from sphframe import registry
 from sphframe.codegen import NeighbourPass, Term, build_pass
 from sphframe.graph import Graph, Stage
 from sphframe.lattice import fluid_lattice
-from sphframe.neighbours import CELL_REACH, CellGrid, wrap_x
+from sphframe.neighbours import CELL_REACH, CellGrid, neighbour_list_size, wrap_x
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient, TankFrameForces
 from sphframe.registry import ConfigError
 from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_resolution
@@ -467,14 +467,26 @@ class Simulation:
         skip_rep = bool(bnd.has_repulsive)
         support2 = d.support**2
         step_passes = []
+        terms = self.force_terms()
+        # a fluid-only pass run every step before the forces records the pairs the force pass reuses
+        recorder = None
+        share = self.period_x <= 0 and all(t.fluid_only for t in terms) and bool(self.run_cfg["neighbour_list"])
+        nbr_max = neighbour_list_size(d.support / d.dx)
+        nbr = {"nbr_list": np.zeros(0, dtype=np.int32), "nbr_count": np.zeros(0, dtype=np.int32)}
         for corr in self.corrections.values():
             for cp in corr.passes():
                 for name, fill in cp.fields.items():
                     st.add(name, fill=fill)
+                record = (share and recorder is None and cp.schedule == "step" and cp.every == 1
+                          and cp.only_kind == 0 and cp.after is None)
+                if record:
+                    recorder = cp.name
+                    nbr = {"nbr_list": np.zeros(st.n * nbr_max, dtype=np.int32),
+                           "nbr_count": np.zeros(st.n, dtype=np.int32)}
                 npass_c = build_pass(cp.name, cp.terms, kernel.w_func, kernel.dwdr_func, skip_rep, cp.only_kind,
-                                     self.period_x)
+                                     self.period_x, record_neighbours=record, neighbour_max=nbr_max)
                 self.passes[cp.name] = npass_c
-                run_c = npass_c.bind(f, grid, d.h, sigma, support2)
+                run_c = npass_c.bind({**f, **nbr} if record else f, grid, d.h, sigma, support2)
                 if cp.after is not None:
                     after = cp.after
 
@@ -484,7 +496,10 @@ class Simulation:
                 stage = Stage(cp.name, run_c, ("x", "y", "u", "v", "rho", "m", "kind", "cells")
                               + tuple(r for t in cp.terms for r in t.reads),
                               tuple(sorted({w for t in cp.terms for w in t.writes}))
-                              + (("rho",) if cp.after is not None else ()), cp.reason,
+                              + (("rho",) if cp.after is not None else ())
+                              + (("neighbour_list",) if record else ()),
+                              cp.reason + (f"; records each fluid particle's neighbours (at most {nbr_max}) "
+                                           "for the force pass" if record else ""),
                               schedule=cp.schedule, every=cp.every, terms=cp.terms)
                 if cp.schedule == "every":
                     g.add(stage)      # density re-initialisation: right after the neighbour search
@@ -524,13 +539,24 @@ class Simulation:
                         terms=[interp]))
         for stage in step_passes:
             g.add(stage)
-        terms = self.force_terms()
-        npass = build_pass("forces", terms, kernel.w_func, kernel.dwdr_func, skip_rep, period_x=self.period_x)
+        self.neighbour_list = nbr if recorder else None
+        npass = build_pass("forces", terms, kernel.w_func, kernel.dwdr_func, skip_rep, period_x=self.period_x,
+                           use_neighbours=recorder is not None, neighbour_max=nbr_max)
         self.passes["forces"] = npass
-        forces = npass.bind(f, grid, d.h, sigma, support2)
-        reads = sorted({"x", "y", "u", "v", "rho", "p", "m", "kind", "cells"} | {r for t in terms for r in t.reads})
+        forces = npass.bind({**f, **nbr} if recorder else f, grid, d.h, sigma, support2)
+        if exc.moves and self.frame == "inertial" and "rep_c" in npass.consts:
+            run_forces = forces
+
+            def forces() -> None:  # the wall normals of the approach contact term turn with the tank
+                th = exc.motion(st.t)[0]
+                npass.set_constant("rep_c", math.cos(th))
+                npass.set_constant("rep_s", math.sin(th))
+                run_forces()
+        reads = sorted({"x", "y", "u", "v", "rho", "p", "m", "kind", "cells"} | {r for t in terms for r in t.reads}
+                       | ({"neighbour_list"} if recorder else set()))
         g.add(Stage("forces", forces, tuple(reads), tuple(sorted({w for t in terms for w in t.writes})),
-                    f"one fused neighbour pass with {len(terms)} terms, kernel {kernel.name!r}", terms=terms))
+                    f"one fused neighbour pass with {len(terms)} terms, kernel {kernel.name!r}"
+                    + (f", over the neighbour list recorded by {recorder!r}" if recorder else ""), terms=terms))
         if self.tank_frame_moving:
             def tank_frame_forces() -> None:
                 th, om, _, _, _, _ = exc.motion(st.t)

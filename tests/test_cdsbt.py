@@ -13,12 +13,11 @@ import xarray as xr
 
 
 def test_no_fluid_particle_crosses_a_wall_in_impact_and_run_up(quiet_run, config) -> None:
-    # the guard's density band is widened here (0.3 -> 0.4) because this test is about wall crossing: one
-    # spray particle that the jet throws into the roof corner expands to 0.65 rho0 at t = 1.05 s
-    # (boundary.coefficient = 0.03; 0.88 rho0 with the paper's 0.01, which lets particles through the
-    # floor of case 1 rolled to 0.3 rad: tests/test_stability.py)
+    # the guard's default density band 0.3 holds: without the approach contact term
+    # (boundary.approach_gain = 0) one spray particle that the jet throws into the roof corner expanded to
+    # 0.65 rho0 at t = 1.05 s, and the band had to be widened to 0.4 here
     cfg = config("scene=dam_break", "method=improved", "run.dx=0.025", "run.t_end=1.35", "run.output_dt=0.01",
-                 "scene.probes=[]", "run.guard_density_band=0.4")
+                 "scene.probes=[]")
     sim, out = quiet_run(cfg)
     ds = xr.open_dataset(f"{out}/sim.nc")
     fluid = ds.kind.values == 0

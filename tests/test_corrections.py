@@ -22,12 +22,12 @@ def gradient_term() -> Term:
         name="test_gradient",
         doc="sum_j V_j (f_j - f_i) L_i grad_i W_ij",
         reason="test",
-        reads=("f", "kgc_l00", "kgc_l01", "kgc_l10", "kgc_l11"),
-        init="fi = f[i]\ncl00 = kgc_l00[i]\ncl01 = kgc_l01[i]\ncl10 = kgc_l10[i]\ncl11 = kgc_l11[i]",
+        reads=("f", "kgc_l00", "kgc_l01", "kgc_l11"),
+        init="fi = f[i]\ncl00 = kgc_l00[i]\ncl01 = kgc_l01[i]\ncl11 = kgc_l11[i]",
         pair="""
             df = m_j / rho_j * (f[j] - fi)
             tgx += df * (cl00 * gx + cl01 * gy)
-            tgy += df * (cl10 * gx + cl11 * gy)
+            tgy += df * (cl01 * gx + cl11 * gy)
         """,
         accumulators={"tgx": "grad_x", "tgy": "grad_y"},
     )
