@@ -14,8 +14,9 @@ import xarray as xr
 
 def test_no_fluid_particle_crosses_a_wall_in_impact_and_run_up(quiet_run, config) -> None:
     # the guard's default density band 0.3 holds: without the approach contact term
-    # (boundary.approach_gain = 0) one spray particle that the jet throws into the roof corner expanded to
-    # 0.65 rho0 at t = 1.05 s, and the band had to be widened to 0.4 here
+    # (boundary.approach_gain=0) a spray particle that the jet throws into the roof corner expands to
+    # 0.70 rho0 and the guard stops this run at t = 1.05 s (measured in session 5; the test then widened
+    # the band to 0.4)
     cfg = config("scene=dam_break", "method=improved", "run.dx=0.025", "run.t_end=1.35", "run.output_dt=0.01",
                  "scene.probes=[]")
     sim, out = quiet_run(cfg)
