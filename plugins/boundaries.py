@@ -93,9 +93,9 @@ def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cu
     ``approach_gain`` beta > 0 (cdsbt only, an addition of this code, not in the paper) adds a contact
     term for particles that approach the wall: k c0^2 becomes k c0^2 + beta u_n^2 with
     u_n = max(0, -(u_i - u_j) . n_j) the normal speed towards wall particle j, n_j its wall normal
-    towards the fluid (``nx_ref``, ``ny_ref`` turned with the tank by ``rep_c``, ``rep_s``; the
-    diagonal at a plate's corner; x_ij / r where a particle has no normal). It is zero at rest and for tangential flow, and it
-    only takes energy out (it acts while the particle closes in); over the barrier it reduces u_n^2
+    towards the fluid (``nx_ref``, ``ny_ref``, a unit vector on every repulsive particle, the diagonal
+    at a plate's corner; turned with the tank by ``rep_c``, ``rep_s``). It is zero at rest and for
+    tangential flow, and it only takes energy out (it acts while the particle closes in); over the barrier it reduces u_n^2
     by about exp(-0.144 beta) on the weakest path.
     """
     pair = """
@@ -114,13 +114,8 @@ def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cu
                 acc_y += fr * yij
         """
     approach = """
-                nwx = nx_ref[j]
-                nwy = ny_ref[j]
-                if nwx * nwx + nwy * nwy > 0.25:
-                    nwx, nwy = rep_c * nwx - rep_s * nwy, rep_s * nwx + rep_c * nwy
-                else:
-                    nwx = xij / r
-                    nwy = yij / r
+                nwx = rep_c * nx_ref[j] - rep_s * ny_ref[j]
+                nwy = rep_s * nx_ref[j] + rep_c * ny_ref[j]
                 u_n = -((ui - u[j]) * nwx + (vi - v[j]) * nwy)
                 if u_n > 0.0:
                     fa = rep_gain * u_n * u_n * (1.0 - r / rep_range) * fg / r2

@@ -412,7 +412,7 @@ class Simulation:
         return self.frame == "tank" and self.plugins["excitation"].moves
 
     def body_force(self, t: float) -> tuple[float, float, float, float, float, float, float, float]:
-        """What the dummy interpolation needs at t, in the run's frame: the uniform part of g - a_wall,
+        """What the wall terms need at t, in the run's frame: the uniform part of g - a_wall,
         cos and sin of the wall normals' rotation, the current axis position, theta'' and theta'^2."""
         exc = self.plugins["excitation"]
         g = self.derived.gravity
@@ -472,7 +472,7 @@ class Simulation:
         recorder = None
         share = self.period_x <= 0 and all(t.fluid_only for t in terms) and bool(self.run_cfg["neighbour_list"])
         nbr_max = neighbour_list_size(d.support / d.dx)
-        nbr = {"nbr_list": np.zeros(0, dtype=np.int32), "nbr_count": np.zeros(0, dtype=np.int32)}
+        nbr: dict[str, np.ndarray] = {}  # the recorded list, once a pass records it
         for corr in self.corrections.values():
             for cp in corr.passes():
                 for name, fill in cp.fields.items():
@@ -486,7 +486,7 @@ class Simulation:
                 npass_c = build_pass(cp.name, cp.terms, kernel.w_func, kernel.dwdr_func, skip_rep, cp.only_kind,
                                      self.period_x, record_neighbours=record, neighbour_max=nbr_max)
                 self.passes[cp.name] = npass_c
-                run_c = npass_c.bind({**f, **nbr} if record else f, grid, d.h, sigma, support2)
+                run_c = npass_c.bind({**f, **nbr}, grid, d.h, sigma, support2)
                 if cp.after is not None:
                     after = cp.after
 
@@ -539,18 +539,18 @@ class Simulation:
                         terms=[interp]))
         for stage in step_passes:
             g.add(stage)
-        self.neighbour_list = nbr if recorder else None
+        self.neighbour_list = nbr or None
         npass = build_pass("forces", terms, kernel.w_func, kernel.dwdr_func, skip_rep, period_x=self.period_x,
                            use_neighbours=recorder is not None, neighbour_max=nbr_max)
         self.passes["forces"] = npass
-        forces = npass.bind({**f, **nbr} if recorder else f, grid, d.h, sigma, support2)
-        if exc.moves and self.frame == "inertial" and "rep_c" in npass.consts:
+        forces = npass.bind({**f, **nbr}, grid, d.h, sigma, support2)
+        if exc.moves and "rep_c" in npass.consts:
             run_forces = forces
 
-            def forces() -> None:  # the wall normals of the approach contact term turn with the tank
-                th = exc.motion(st.t)[0]
-                npass.set_constant("rep_c", math.cos(th))
-                npass.set_constant("rep_s", math.sin(th))
+            def forces() -> None:  # the wall normals of the approach contact term turn as the dummies' do
+                _, _, c, s, *_ = self.body_force(st.t)
+                npass.set_constant("rep_c", c)
+                npass.set_constant("rep_s", s)
                 run_forces()
         reads = sorted({"x", "y", "u", "v", "rho", "p", "m", "kind", "cells"} | {r for t in terms for r in t.reads}
                        | ({"neighbour_list"} if recorder else set()))
