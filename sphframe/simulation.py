@@ -16,10 +16,10 @@ from typing import Any, Callable
 import numpy as np
 
 from sphframe import registry
-from sphframe.codegen import NeighbourPass, Term, build_pass
+from sphframe.codegen import NEIGHBOUR_MAX_CONSTANT, NeighbourPass, Term, build_pass
 from sphframe.graph import Graph, Stage
 from sphframe.lattice import fluid_lattice
-from sphframe.neighbours import CELL_REACH, CellGrid, neighbour_list_size, wrap_x
+from sphframe.neighbours import CELL_REACH, CellGrid, NeighbourList, neighbour_list_size, wrap_x
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient, TankFrameForces
 from sphframe.registry import ConfigError
 from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_resolution
@@ -471,8 +471,7 @@ class Simulation:
         # a fluid-only pass run every step before the forces records the pairs the force pass reuses
         recorder = None
         share = self.period_x <= 0 and all(t.fluid_only for t in terms) and bool(self.run_cfg["neighbour_list"])
-        nbr_max = neighbour_list_size(d.support / d.dx)
-        nbr: dict[str, np.ndarray] = {}  # the recorded list, once a pass records it
+        nlist: NeighbourList | None = None  # the recorded list, once a pass records it
         for corr in self.corrections.values():
             for cp in corr.passes():
                 for name, fill in cp.fields.items():
@@ -481,12 +480,14 @@ class Simulation:
                           and cp.only_kind == 0 and cp.after is None)
                 if record:
                     recorder = cp.name
-                    nbr = {"nbr_list": np.zeros(st.n * nbr_max, dtype=np.int32),
-                           "nbr_count": np.zeros(st.n, dtype=np.int32)}
+                    nlist = NeighbourList(st.n, neighbour_list_size(d.support / d.dx))
                 npass_c = build_pass(cp.name, cp.terms, kernel.w_func, kernel.dwdr_func, skip_rep, cp.only_kind,
-                                     self.period_x, record_neighbours=record, neighbour_max=nbr_max)
+                                     self.period_x, record_neighbours=record,
+                                     neighbour_max=nlist.stride if record else 0)
                 self.passes[cp.name] = npass_c
-                run_c = npass_c.bind({**f, **nbr}, grid, d.h, sigma, support2)
+                run_c = npass_c.bind({**f, **(nlist.arrays if record else {})}, grid, d.h, sigma, support2)
+                if record:
+                    run_c = self._recording(run_c, nlist, (cp.name, "forces"))
                 if cp.after is not None:
                     after = cp.after
 
@@ -498,8 +499,9 @@ class Simulation:
                               tuple(sorted({w for t in cp.terms for w in t.writes}))
                               + (("rho",) if cp.after is not None else ())
                               + (("neighbour_list",) if record else ()),
-                              cp.reason + (f"; records each fluid particle's neighbours (at most {nbr_max}) "
-                                           "for the force pass" if record else ""),
+                              cp.reason + (f"; records each fluid particle's neighbours (rows of {nlist.stride}, "
+                                           "widened when a particle has more) for the force pass"
+                                           if record and nlist is not None else ""),
                               schedule=cp.schedule, every=cp.every, terms=cp.terms)
                 if cp.schedule == "every":
                     g.add(stage)      # density re-initialisation: right after the neighbour search
@@ -539,11 +541,11 @@ class Simulation:
                         terms=[interp]))
         for stage in step_passes:
             g.add(stage)
-        self.neighbour_list = nbr or None
+        self.neighbour_list = nlist
         npass = build_pass("forces", terms, kernel.w_func, kernel.dwdr_func, skip_rep, period_x=self.period_x,
-                           use_neighbours=recorder is not None, neighbour_max=nbr_max)
+                           use_neighbours=nlist is not None, neighbour_max=nlist.stride if nlist else 0)
         self.passes["forces"] = npass
-        forces = npass.bind({**f, **nbr}, grid, d.h, sigma, support2)
+        forces = npass.bind({**f, **(nlist.arrays if nlist else {})}, grid, d.h, sigma, support2)
         if exc.moves and "rep_c" in npass.consts:
             run_forces = forces
 
@@ -650,6 +652,21 @@ class Simulation:
         g.check()
 
     # ----------------------------------------------------------------- run
+    def _recording(self, record: Callable[[], int], nlist: NeighbourList,
+                   readers: tuple[str, ...]) -> Callable[[], None]:
+        """The recording pass as a stage: when a particle found more neighbours than a row holds, the
+        list grows, the passes in ``readers`` (the recorder and the force pass) are bound to it, and
+        the recording pass runs again (its sums depend on positions only, so it may)."""
+        def run() -> None:
+            if record():
+                stride = nlist.grow()
+                for name in readers:
+                    npass = self.passes[name]
+                    npass.set_constant(NEIGHBOUR_MAX_CONSTANT, float(stride))
+                    npass.rebind({**self.state.fields, **nlist.arrays})
+                record()
+        return run
+
     def _guard_tripped(self, found: Any) -> None:
         """Find the stage that went wrong, put back the last good state, write it, stop."""
         from sphframe.guard import SimulationError

@@ -1,7 +1,8 @@
 """The force pass of the improved method reuses the pairs that the KGC matrix pass found earlier in the
 same step (sphframe/codegen.py, ``record_neighbours`` / ``use_neighbours``). It visits the same pairs in
 the same order as the cell scan, so the numbers must be bit-identical, also where a particle has more
-neighbours than the list holds (it then scans the cells)."""
+neighbours than a row of the list holds (the list then grows and the recording pass runs again,
+sphframe/neighbours.py ``NeighbourList``)."""
 from __future__ import annotations
 
 import numpy as np
@@ -30,19 +31,24 @@ def cell_scan():
 def test_list_gives_the_cell_scan_numbers_bit_for_bit(config, cell_scan) -> None:
     sim, listed = final_state(config)
     assert sim.neighbour_list is not None and "neighbour_list" in sim.graph.get("forces").reads
-    counts = sim.neighbour_list["nbr_count"][sim.state.fields["kind"] == 0]
-    assert counts.min() >= 0 and counts.mean() > 15  # every fluid particle used its list
+    counts = sim.neighbour_list.counts[sim.state.fields["kind"] == 0]
+    assert counts.mean() > 15 and sim.neighbour_list.grown == 0  # the default rows were wide enough
     for k in FIELDS:
         assert np.array_equal(listed[k], cell_scan[1][k]), k
 
 
-def test_overfull_list_falls_back_to_the_cell_scan(config, cell_scan, monkeypatch) -> None:
+def test_overfull_list_grows_and_keeps_every_pair(config, cell_scan, monkeypatch) -> None:
+    """Rows of 18 entries, where about 20 neighbours lie in the support: the first step finds more, the
+    list widens to the largest count plus a quarter, and the run gives the cell scan's numbers."""
     import sphframe.simulation as simulation
 
     monkeypatch.setattr(simulation, "neighbour_list_size", lambda support_over_dx: 18)
     sim, listed = final_state(config)
-    counts = sim.neighbour_list["nbr_count"][sim.state.fields["kind"] == 0]
-    assert (counts < 0).sum() > 100 and (counts >= 0).sum() > 100  # both paths taken
+    nlist = sim.neighbour_list
+    counts = nlist.counts[sim.state.fields["kind"] == 0]
+    assert nlist.grown >= 1 and nlist.stride > 18 and (counts > 18).sum() > 100
+    assert counts.max() <= nlist.stride
+    assert nlist.arrays["nbr_list"].shape == (sim.state.n * nlist.stride,)
     for k in FIELDS:
         assert np.array_equal(listed[k], cell_scan[1][k]), k
 
