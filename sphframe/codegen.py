@@ -342,8 +342,12 @@ class NeighbourPass:
         return np.array([h, hinv, sigma, support2] + [float(values[c]) for c in self.consts], dtype=np.float64)
 
     def set_constant(self, name: str, value: float) -> None:
-        """Change a declared constant of the bound pass (e.g. a body force that varies in time)."""
+        """Change a declared constant of the bound pass (e.g. a body force that varies in time); a
+        pass-level constant (``fixed``, such as a grown neighbour-list stride) keeps the new value for
+        a later :meth:`bind`."""
         self.cst[4 + self.consts.index(name)] = value
+        if name in self.fixed:
+            self.fixed[name] = float(value)
 
     def bind(self, fields: dict[str, Any], grid: Any, h: float, sigma: float, support2: float) -> Callable[[], Any]:
         """A no-argument callable running the pass on ``fields`` (arrays are bound once, not per call;
