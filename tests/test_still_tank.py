@@ -23,6 +23,10 @@ import xarray as xr
 RHO0 = 1000.0
 G = 9.81
 QUIET_SECONDS = 10.0
+# the quiet runs' spacing: 10 layers over the 0.2 m depth, 41 000 steps over 10 s (at 10 mm the improved
+# run took 155-250 s of the default suite in session 9, at 20 mm 34 s; its fastest particle was 0.0010
+# m/s at 10 mm and 0.0026 m/s at 20 mm, both against the same bound of 0.014 m/s)
+QUIET_DX = 0.02
 
 
 @pytest.fixture(scope="module")
@@ -93,15 +97,27 @@ def pressure_rms_error(sim, ds, t: float | None = None) -> float:
 
 @pytest.fixture(scope="module")
 def improved_still_tank(tmp_path_factory):
-    """The improved method's 10 s quiet run (issue 3, CDSBT quiet); the 2 s comparisons read its frame
-    at t = 2 s, so one run serves every improved still-tank test."""
+    """The improved method on the traditional fixture's scene: same dx (10 mm), same 2 s."""
     from sphframe import runner
 
     from conftest import make_config
 
-    cfg = make_config("scene=still_tank", "method=improved", f"run.t_end={QUIET_SECONDS}", "scene.output_dt=0.25",
-                      "run.progress=false")
+    cfg = make_config("scene=still_tank", "method=improved", "run.t_end=2.0", "run.progress=false")
     out = str(tmp_path_factory.mktemp("still_improved"))
+    sim = runner.run(cfg, out, log=lambda s: None)
+    return sim, xr.open_dataset(f"{out}/sim.nc")
+
+
+@pytest.fixture(scope="module")
+def improved_quiet_run(tmp_path_factory):
+    """The improved method's 10 s quiet run (issue 3, CDSBT quiet) at QUIET_DX."""
+    from sphframe import runner
+
+    from conftest import make_config
+
+    cfg = make_config("scene=still_tank", "method=improved", f"run.dx={QUIET_DX}", f"run.t_end={QUIET_SECONDS}",
+                      "scene.output_dt=0.25", "run.progress=false")
+    out = str(tmp_path_factory.mktemp("still_quiet"))
     sim = runner.run(cfg, out, log=lambda s: None)
     return sim, xr.open_dataset(f"{out}/sim.nc")
 
@@ -110,14 +126,15 @@ def test_improved_method_has_the_smaller_hydrostatic_error(still_tank, improved_
     """Same dx (10 mm), h = 1.2 dx, after 2 s. Hydrostatics: p = rho0 g (d - y).
     Measured: traditional 0.87 %, improved 0.24 % RMS of rho0 g d."""
     traditional = pressure_rms_error(*still_tank)
-    improved = pressure_rms_error(*improved_still_tank, t=2.0)
+    improved = pressure_rms_error(*improved_still_tank)
     assert traditional < 0.015
     assert improved < 0.004
     assert improved < 0.5 * traditional
 
 
-def test_improved_method_keeps_the_water_in_the_tank(improved_still_tank) -> None:
-    sim, ds = improved_still_tank
+def test_improved_method_keeps_the_water_in_the_tank(improved_quiet_run) -> None:
+    """Every frame of the 10 s quiet run: every fluid particle inside the tank."""
+    sim, ds = improved_quiet_run
     fluid = ds.kind.values == 0
     geom = sim.plugins["geometry"]
     x = ds.x.values[:, fluid]
@@ -144,13 +161,14 @@ def assert_quiet(sim, ds) -> None:
     assert ds.attrs["error_rest_speed"] == pytest.approx(speed / scale, rel=1e-5)
 
 
-def test_water_at_rest_stays_quiet_for_ten_seconds(improved_still_tank) -> None:
-    """CDSBT, quiet (issue 3): over 10 s of water at rest (82 000 steps at dx = 10 mm) every fluid
+def test_water_at_rest_stays_quiet_for_ten_seconds(improved_quiet_run) -> None:
+    """CDSBT, quiet (issue 3): over 10 s of water at rest (41 000 steps at dx = 20 mm) every fluid
     particle stays slower than 1 % of sqrt(g d) = 0.014 m/s; the exact solution is rest. Measured (h =
-    1.2 dx, the scene's default): improved 0.0010 m/s, traditional 0.0021 m/s. At h = 1.3 dx the square
-    start lattice relaxes (0.10 m/s improved, 0.04 m/s traditional at 10 s), which the scene's comment
-    documents."""
-    sim, ds = improved_still_tank
+    1.2 dx, the scene's default): improved 0.0026 m/s, traditional 0.0033 m/s at 20 mm (session 9);
+    improved 0.0010 m/s, traditional 0.0021 m/s at 10 mm (82 000 steps, session 4). At h = 1.3 dx the
+    square start lattice relaxes (0.10 m/s improved, 0.04 m/s traditional at 10 s, 10 mm), which the
+    scene's comment documents."""
+    sim, ds = improved_quiet_run
     assert float(ds.time.values[-1]) == pytest.approx(QUIET_SECONDS)
     assert_quiet(sim, ds)
 
@@ -159,6 +177,6 @@ def test_water_at_rest_stays_quiet_for_ten_seconds(improved_still_tank) -> None:
 def test_traditional_water_at_rest_stays_quiet_for_ten_seconds(config, quiet_run) -> None:
     """The comparison for the CDSBT quiet test: the traditional method over the same 10 s. The issue
     asks the quiet test of CDSBT, so this one, as long as the improved run, runs with ``-m slow``."""
-    sim, out = quiet_run(config("scene=still_tank", "method=traditional", f"run.t_end={QUIET_SECONDS}",
-                                "scene.output_dt=0.25"))
+    sim, out = quiet_run(config("scene=still_tank", "method=traditional", f"run.dx={QUIET_DX}",
+                                f"run.t_end={QUIET_SECONDS}", "scene.output_dt=0.25"))
     assert_quiet(sim, xr.open_dataset(f"{out}/sim.nc"))
