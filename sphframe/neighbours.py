@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
-from numba.typed import List
 
 
 @njit(cache=True, parallel=True)
@@ -73,12 +72,12 @@ def _counting_sort(cell, counts, cell_start, order):
 
 @njit(cache=True, parallel=True)
 def permute(arrays, order, buf):
-    """arrays[j][k] <- arrays[j][order[k]] in place, for every array of the typed list ``arrays``,
+    """arrays[j][k] <- arrays[j][order[k]] in place, for every array of the tuple ``arrays``,
     through the row buf[j]. The threads share out whole arrays (one parallel launch per call: a launch
     per array cost 14 us each on a 1 400-particle scene, more than the copy itself)."""
     n = order.shape[0]
     for jj in prange(len(arrays)):
-        j = np.int64(jj)  # prange counts in uint64; the typed list wants a signed index
+        j = np.int64(jj)  # prange counts in uint64; a tuple index is signed
         a = arrays[j]
         row = buf[j]
         for k in range(n):
@@ -175,7 +174,7 @@ class CellGrid:
         self.order = np.zeros(n, dtype=np.int64)
         self.n_outside = 0
         self._bound: tuple[int, ...] = ()  # ids of the arrays that _groups holds
-        self._groups: list[tuple[List, np.ndarray]] = []  # (typed list of same-dtype fields, buffer)
+        self._groups: list[tuple[tuple, np.ndarray]] = []  # (same-dtype fields, buffer)
 
     @property
     def args(self) -> tuple:
@@ -183,18 +182,17 @@ class CellGrid:
         return (self.cell_start, self.ncx, self.ncy, self.xmin, self.ymin, self.cell_inv)
 
     def _bind(self, arrays: list[np.ndarray]) -> None:
-        """Typed lists of the float and the integer arrays to permute, and their 2D buffers: one numba
-        call per dtype permutes every field (a call per field cost about 10 us each in dispatch)."""
+        """Tuples of the float and the integer arrays to permute, and their 2D buffers: one numba call
+        per dtype permutes every field (a call per field cost about 10 us each in dispatch). Tuples, not
+        numba typed lists: a typed list's methods are compiled again in every process (1.8 s of each
+        sweep member's start, measured in session 9), a function of a tuple of arrays is cached."""
         self._bound = tuple(id(a) for a in arrays)
         n = self.cell.shape[0]
         self._groups = []
         for dtype in (np.float64, np.int64):
             members = [a for a in arrays if a.dtype == dtype]
             if members:
-                typed = List()
-                for a in members:
-                    typed.append(a)
-                self._groups.append((typed, np.zeros((len(members), n), dtype=dtype)))
+                self._groups.append((tuple(members), np.zeros((len(members), n), dtype=dtype)))
 
     def sort(self, fields: dict[str, np.ndarray], persistent: list[str]) -> None:
         """Bin by cell, counting-sort, permute the persistent fields in place (nothing to do when no
@@ -206,5 +204,5 @@ class CellGrid:
         arrays = [fields[name] for name in persistent]
         if tuple(id(a) for a in arrays) != self._bound:
             self._bind(arrays)
-        for typed, buf in self._groups:
-            permute(typed, self.order, buf)
+        for members, buf in self._groups:
+            permute(members, self.order, buf)
