@@ -29,16 +29,21 @@ QUIET_SECONDS = 10.0
 QUIET_DX = 0.02
 
 
-@pytest.fixture(scope="module")
-def still_tank(tmp_path_factory):
+def run_still_tank(tmp_path_factory, name: str, *overrides: str):
+    """(simulation, dataset) of the still tank with ``overrides``, run into a new folder ``name``."""
     from sphframe import runner
 
     from conftest import make_config
 
-    cfg = make_config("scene=still_tank", "run.t_end=2.0", "run.progress=false")
-    out = str(tmp_path_factory.mktemp("still"))
+    cfg = make_config("scene=still_tank", *overrides, "run.progress=false")
+    out = str(tmp_path_factory.mktemp(name))
     sim = runner.run(cfg, out, log=lambda s: None)
     return sim, xr.open_dataset(f"{out}/sim.nc")
+
+
+@pytest.fixture(scope="module")
+def still_tank(tmp_path_factory):
+    return run_still_tank(tmp_path_factory, "still", "run.t_end=2.0")
 
 
 def test_hydrostatic_pressure_after_settling(still_tank) -> None:
@@ -98,28 +103,14 @@ def pressure_rms_error(sim, ds, t: float | None = None) -> float:
 @pytest.fixture(scope="module")
 def improved_still_tank(tmp_path_factory):
     """The improved method on the traditional fixture's scene: same dx (10 mm), same 2 s."""
-    from sphframe import runner
-
-    from conftest import make_config
-
-    cfg = make_config("scene=still_tank", "method=improved", "run.t_end=2.0", "run.progress=false")
-    out = str(tmp_path_factory.mktemp("still_improved"))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    return sim, xr.open_dataset(f"{out}/sim.nc")
+    return run_still_tank(tmp_path_factory, "still_improved", "method=improved", "run.t_end=2.0")
 
 
 @pytest.fixture(scope="module")
 def improved_quiet_run(tmp_path_factory):
     """The improved method's 10 s quiet run (issue 3, CDSBT quiet) at QUIET_DX."""
-    from sphframe import runner
-
-    from conftest import make_config
-
-    cfg = make_config("scene=still_tank", "method=improved", f"run.dx={QUIET_DX}", f"run.t_end={QUIET_SECONDS}",
-                      "scene.output_dt=0.25", "run.progress=false")
-    out = str(tmp_path_factory.mktemp("still_quiet"))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    return sim, xr.open_dataset(f"{out}/sim.nc")
+    return run_still_tank(tmp_path_factory, "still_quiet", "method=improved", f"run.dx={QUIET_DX}",
+                          f"run.t_end={QUIET_SECONDS}", "scene.output_dt=0.25")
 
 
 def test_improved_method_has_the_smaller_hydrostatic_error(still_tank, improved_still_tank) -> None:
