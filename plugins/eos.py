@@ -8,7 +8,9 @@ from sphframe.registry import Param, Plugin, register
 
 @njit(cache=True, parallel=True, fastmath=True)
 def tait_pressure(rho, p, rho0, b, gamma):
-    """p = B ((rho / rho0)^gamma - 1) for every particle."""
+    """p = B ((rho / rho0)^gamma - 1) for every particle. An integer ``gamma`` compiles to repeated
+    multiplication, a float one to pow: on 24 000 particles (2 threads) 98 against 607 us per call,
+    pressures equal to 1.2e-10 relative (measured in session 9)."""
     for i in prange(rho.shape[0]):
         p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
 
@@ -40,4 +42,5 @@ class Tait(EquationOfState):
         return rho0 * c0 * c0 / self.p["gamma"]
 
     def apply(self, rho, p, rho0: float, c0: float) -> None:
-        tait_pressure(rho, p, rho0, self.stiffness(rho0, c0), float(self.p["gamma"]))
+        gamma = float(self.p["gamma"])
+        tait_pressure(rho, p, rho0, self.stiffness(rho0, c0), int(gamma) if gamma.is_integer() else gamma)
