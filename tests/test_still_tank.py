@@ -123,9 +123,11 @@ def test_improved_method_has_the_smaller_hydrostatic_error(still_tank, improved_
     assert improved < 0.5 * traditional
 
 
-def test_improved_method_keeps_the_water_in_the_tank(improved_quiet_run) -> None:
-    """Every frame of the 10 s quiet run: every fluid particle inside the tank."""
-    sim, ds = improved_quiet_run
+@pytest.mark.parametrize("run", ["improved_still_tank", "improved_quiet_run"])
+def test_improved_method_keeps_the_water_in_the_tank(request, run: str) -> None:
+    """Every frame of both improved runs (2 s at 10 mm, 10 s at QUIET_DX): every fluid particle inside
+    the tank."""
+    sim, ds = request.getfixturevalue(run)
     fluid = ds.kind.values == 0
     geom = sim.plugins["geometry"]
     x = ds.x.values[:, fluid]
