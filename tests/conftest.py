@@ -29,16 +29,30 @@ def config():
     return make_config
 
 
+def run_silently(cfg: dict[str, Any], out: str | os.PathLike):
+    """Run ``cfg`` into the folder ``out`` with progress output and log lines off; returns the simulation."""
+    from sphframe import runner
+
+    cfg = dict(cfg)
+    cfg["run"] = dict(cfg["run"], progress=False)
+    return runner.run(cfg, str(out), log=lambda s: None)
+
+
+def run_scene(out: str | os.PathLike, *overrides: str):
+    """Compose ``overrides`` (as ``make_config``), run them silently into ``out``; returns (simulation,
+    dataset of ``out/sim.nc``). For module-scoped fixtures, with ``out = tmp_path_factory.mktemp(...)``."""
+    import xarray as xr
+
+    sim = run_silently(make_config(*overrides), out)
+    return sim, xr.open_dataset(Path(out) / "sim.nc")
+
+
 @pytest.fixture
 def quiet_run(tmp_path):
     """Run a config into tmp_path without progress output; returns (simulation, run folder)."""
-    from sphframe import runner
 
     def _run(cfg: dict[str, Any], name: str = "run"):
-        cfg = dict(cfg)
-        cfg["run"] = dict(cfg["run"], progress=False)
         out = os.path.join(tmp_path, name)
-        sim = runner.run(cfg, out, log=lambda s: None)
-        return sim, out
+        return run_silently(cfg, out), out
 
     return _run

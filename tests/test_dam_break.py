@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from conftest import REFERENCE_DATA
 
@@ -37,16 +36,11 @@ def reference(name: str) -> np.ndarray:
 @pytest.fixture(scope="module")
 def surge(tmp_path_factory):
     """(T, Z) of the computed surge front at every output frame up to T = 2.6."""
-    from sphframe import runner
-
-    from conftest import make_config
+    from conftest import run_scene
 
     t_end = 2.6 * math.sqrt(A / (2 * G))
-    cfg = make_config("scene=dam_break", "run.dx=0.025", f"run.t_end={t_end}", "run.output_dt=0.01",
-                      "scene.probes=[]", "run.progress=false")
-    out = str(tmp_path_factory.mktemp("dam"))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    ds = xr.open_dataset(f"{out}/sim.nc")
+    sim, ds = run_scene(tmp_path_factory.mktemp("dam"), "scene=dam_break", "run.dx=0.025", f"run.t_end={t_end}",
+                        "run.output_dt=0.01", "scene.probes=[]")
     fluid = ds.kind.values == 0
     front = ds.x.values[:, fluid].max(axis=1)
     return sim, ds.time.values * math.sqrt(2 * G / A), front / A

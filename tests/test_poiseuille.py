@@ -13,11 +13,9 @@ shear builds up.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from sphframe.registry import ConfigError
 
@@ -123,14 +121,10 @@ def test_series_reproduces_the_table() -> None:
 # ----------------------------------------------------------------------------- the scene
 @pytest.fixture(scope="module", params=["traditional", "improved"])
 def poiseuille_run(request, tmp_path_factory):
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    cfg = make_config("scene=poiseuille", f"method={request.param}", "run.progress=false")
-    out = str(tmp_path_factory.mktemp(f"poiseuille_{request.param}"))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    return sim, xr.open_dataset(f"{out}/sim.nc")
+    return run_scene(tmp_path_factory.mktemp(f"poiseuille_{request.param}"), "scene=poiseuille",
+                     f"method={request.param}")
 
 
 def test_startup_profile_matches_morris_series(poiseuille_run) -> None:
@@ -175,15 +169,10 @@ def test_fast_channel_flow_goes_round_and_stays_in(tmp_path, method) -> None:
     L/20 with F = 20 m/s^2 (v_max 0.3 m/s, so c0 = 3 m/s; default Verlet, the time step being acoustic
     here) for 15 ms: the fastest rows travel 2.25 periods. Measured: every fluid particle stays in
     [0, length) x (0, L), the mass is exact, |rho/rho0 - 1| < 0.5 %."""
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    cfg = make_config("scene=poiseuille", f"method={method}", "run.dx=5e-5", "scene.body_force_x=20.0",
-                      "fluid.v_max=0.3", "run.t_end=0.015", "scene.output_dt=0.0005", "integrator.euler_every=40",
-                      "run.progress=false")
-    sim = runner.run(cfg, str(tmp_path), log=lambda s: None)
-    ds = xr.open_dataset(tmp_path / "sim.nc")
+    sim, ds = run_scene(tmp_path, "scene=poiseuille", f"method={method}", "run.dx=5e-5", "scene.body_force_x=20.0",
+                        "fluid.v_max=0.3", "run.t_end=0.015", "scene.output_dt=0.0005", "integrator.euler_every=40")
     length, width = sim.plugins["geometry"].p["length"], sim.plugins["geometry"].p["width"]
     fluid = ds.kind.values == 0
     x, y = ds.x.values[:, fluid], ds.y.values[:, fluid]

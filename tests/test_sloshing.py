@@ -112,17 +112,11 @@ def test_one_sided_baffle_gives_each_face_its_own_pressure(config, quiet_run) ->
 
 @pytest.fixture(scope="module")
 def both_frames(tmp_path_factory):
-    from conftest import make_config
-    from sphframe import runner
+    from conftest import run_scene
 
-    out = {}
-    for frame in ("inertial", "tank"):
-        cfg = make_config("scene=case1", "method=improved", f"frame={frame}", "run.dx=0.008", "run.t_end=1.0",
-                          "run.output_dt=0.5", "run.progress=false")
-        d = str(tmp_path_factory.mktemp(frame))
-        runner.run(cfg, d, log=lambda s: None)
-        out[frame] = xr.open_dataset(f"{d}/sim.nc")
-    return out
+    return {frame: run_scene(tmp_path_factory.mktemp(frame), "scene=case1", "method=improved", f"frame={frame}",
+                             "run.dx=0.008", "run.t_end=1.0", "run.output_dt=0.5")[1]
+            for frame in ("inertial", "tank")}
 
 
 def test_inertial_and_tank_frames_give_the_same_probe_pressures(both_frames) -> None:

@@ -16,16 +16,10 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from conftest import make_config
-    from sphframe import runner
+    from conftest import run_scene
 
-    out = {}
-    for scene in ("case1", "case1_baffle", "case2"):
-        cfg = make_config(f"scene={scene}", "method=improved", "run.progress=false")
-        d = str(tmp_path_factory.mktemp(scene))
-        runner.run(cfg, d, log=lambda s: None)
-        out[scene] = xr.open_dataset(f"{d}/sim.nc")
-    return out
+    return {scene: run_scene(tmp_path_factory.mktemp(scene), f"scene={scene}", "method=improved")[1]
+            for scene in ("case1", "case1_baffle", "case2")}
 
 
 def late(ds: xr.Dataset, var: str, t0: float = 1.5) -> xr.DataArray:

@@ -67,13 +67,10 @@ def assert_stable(ds: xr.Dataset, sim) -> None:
 
 
 def run_case(tmp_path, overrides: list[str]):
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    cfg = make_config(*overrides, "scene.probes=[]", "scene.gauges=[]", "run.progress=false")
-    sim = runner.run(cfg, str(tmp_path), log=lambda s: None)
-    return xr.open_dataset(tmp_path / "sim.nc"), sim
+    sim, ds = run_scene(tmp_path, *overrides, "scene.probes=[]", "scene.gauges=[]")
+    return ds, sim
 
 
 # (id, overrides): coarse and short; each still meets the hard part of its case

@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from sphframe.registry import ConfigError
 
@@ -114,14 +113,9 @@ def short_wave(tmp_path_factory):
     (t* = 6.9, 1.6 viscous periods): about 10 s on one thread after the first compile. (At dx = 5 mm the
     gauge band, dx/2 either side of the line, loses the surface particle of its column while it drifts:
     the left gauge dropped to -4 a for 0.08 s.)"""
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    cfg = make_config("scene=standing_wave", "run.t_end=0.7", "run.progress=false")
-    out = str(tmp_path_factory.mktemp("wave"))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    return sim, xr.open_dataset(f"{out}/sim.nc")
+    return run_scene(tmp_path_factory.mktemp("wave"), "scene=standing_wave", "run.t_end=0.7")
 
 
 def test_period_is_the_inviscid_linear_one(short_wave) -> None:
@@ -159,12 +153,9 @@ def test_default_scene_traditional(tmp_path) -> None:
     error_wave_damping 0.113 (the wall-held residual level of ~0.08 a after t* = 6 adds to it),
     error_wave_trough 0.066; the short run moved from 0.0052 to 0.0117 in period with the stretching,
     so the period bound here is the short run's. Not re-measured with the stretched pressure."""
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    runner.run(make_config("scene=standing_wave", "run.progress=false"), str(tmp_path), log=lambda s: None)
-    ds = xr.open_dataset(tmp_path / "sim.nc")
+    _, ds = run_scene(tmp_path, "scene=standing_wave")
     assert ds.attrs["error_wave_period"] < 0.015
     assert ds.attrs["error_wave_damping"] < 0.13
     assert ds.attrs["error_wave_trough"] < 0.1

@@ -31,14 +31,9 @@ QUIET_DX = 0.02
 
 def run_still_tank(tmp_path_factory, name: str, *overrides: str):
     """(simulation, dataset) of the still tank with ``overrides``, run into a new folder ``name``."""
-    from sphframe import runner
+    from conftest import run_scene
 
-    from conftest import make_config
-
-    cfg = make_config("scene=still_tank", *overrides, "run.progress=false")
-    out = str(tmp_path_factory.mktemp(name))
-    sim = runner.run(cfg, out, log=lambda s: None)
-    return sim, xr.open_dataset(f"{out}/sim.nc")
+    return run_scene(tmp_path_factory.mktemp(name), "scene=still_tank", *overrides)
 
 
 @pytest.fixture(scope="module")
