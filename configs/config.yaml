@@ -23,6 +23,7 @@ run:
   progress_every: 5.0
   max_steps: 0
   output: true
+  overwrite: false           # true: replace a result already in DIR/sim.nc (else such a folder is refused)
   checkpoint_every: 10        # write DIR/checkpoint.npz every N frames (0 = never); sphframe resume DIR continues
   neighbour_list: true       # the force pass reuses the pairs the KGC matrix pass found (same positions)
   guard_every: 20            # stability guard: check the fluid every N steps (0 = off)

@@ -51,7 +51,7 @@ def app(cfg: DictConfig) -> None:
     attrs = sweep.override_attrs(hc.overrides.task)
     if hc.mode == RunMode.MULTIRUN and not explain:
         plain["run"] = dict(plain["run"], threads=sweep.member_threads(hc.launcher, int(plain["run"]["threads"])))
-        sweep.run_member(lambda: runner.run(plain, out_dir, attrs=attrs), plain, out_dir, hc)
+        sweep.run_member(lambda: runner.run(plain, out_dir, attrs=attrs, replace_unfinished=True), plain, out_dir, hc)
         return
     guarded(lambda: print(runner.explain(plain)) if explain
             else runner.resume_run(out_dir) if resume else runner.run(plain, out_dir, attrs=attrs))

@@ -12,10 +12,9 @@ import yaml
 
 from sphframe import checkpoint, provenance
 from sphframe.output import ENERGY_SERIES, NetCDFWriter, append_attrs
+from sphframe.run_folder import SIM_FILE, FolderLock, check_no_result
 from sphframe.schema import check_output_dir
 from sphframe.simulation import Simulation
-
-SIM_FILE = "sim.nc"
 
 
 def set_threads(n: int) -> int:
@@ -79,13 +78,27 @@ def finish_output(writer: NetCDFWriter, sim: Simulation, status: str, log: Calla
 
 
 def run(cfg: dict[str, Any], out_dir: str, log: Callable[[str], None] | None = None,
-        resume: bool = False, attrs: dict[str, Any] | None = None) -> Simulation:
-    """Build and run ``cfg``, writing ``out_dir/sim.nc``. Config errors are raised before any compute.
+        resume: bool = False, attrs: dict[str, Any] | None = None, replace_unfinished: bool = False) -> Simulation:
+    """Build and run ``cfg``, writing ``out_dir/sim.nc``. Config errors are raised before any compute,
+    among them a folder that another run is writing or whose sim.nc holds a result
+    (:mod:`sphframe.run_folder`; ``run.overwrite=true`` replaces it).
     ``resume``: continue the run in ``out_dir`` from its checkpoint instead of starting afresh.
-    ``attrs``: extra global attributes of sim.nc (the command line's overrides, for a sweep member)."""
+    ``attrs``: extra global attributes of sim.nc (the command line's overrides, for a sweep member).
+    ``replace_unfinished``: replace a sim.nc that is not complete (sweep and study members)."""
     log = log or (lambda s: print(s, file=sys.stderr, flush=True))
     check_output_dir(out_dir)
     sim = Simulation.build(cfg)
+    if not (sim.run_cfg["output"] or resume):
+        return _run_built(sim, cfg, out_dir, log, resume, attrs)
+    with FolderLock(out_dir):
+        if not resume:
+            check_no_result(out_dir, sim.run_cfg["overwrite"], replace_unfinished)
+        return _run_built(sim, cfg, out_dir, log, resume, attrs)
+
+
+def _run_built(sim: Simulation, cfg: dict[str, Any], out_dir: str, log: Callable[[str], None], resume: bool,
+               attrs: dict[str, Any] | None) -> Simulation:
+    """:func:`run` once ``cfg`` is built into ``sim`` and the folder is this run's."""
     threads = set_threads(sim.run_cfg["threads"])
     ckpt = os.path.join(out_dir, checkpoint.CHECKPOINT_FILE)
     writer = None

@@ -49,6 +49,8 @@ RUN_PARAMS = (
     Param("progress_every", float, 5.0, "seconds of wall time between progress lines", low=0.0, low_open=True),
     Param("max_steps", int, 0, "stop after this many steps; 0 means no limit", low=0),
     Param("output", bool, True, "write DIR/sim.nc"),
+    Param("overwrite", bool, False, "replace a result already in DIR/sim.nc (without it such a folder is "
+          "refused before any compute)"),
     Param("checkpoint_every", int, 10, "write DIR/checkpoint.npz every N output frames (0: never); "
           "sphframe resume DIR continues from it", low=0),
     Param("neighbour_list", bool, True, "reuse the pairs found by a fluid-only pass earlier in the step "

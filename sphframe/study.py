@@ -98,7 +98,7 @@ def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -
     from sphframe.cli import compose_config
 
     try:
-        runner.run(compose_config(overrides), out_dir, log=lambda s: None)
+        runner.run(compose_config(overrides), out_dir, log=lambda s: None, replace_unfinished=True)
         return ""
     except Exception as err:  # a failing member is a finding: record it, go on
         log(f"  failed: {type(err).__name__}: {err}")

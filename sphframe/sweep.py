@@ -5,6 +5,8 @@ A sweep member is one Hydra job of ``sphframe -m ...``. Each member
 * runs in ``hydra.sweep.dir/<member name>``, the name made from its task overrides by
   :func:`member_name` (resolver ``sphframe_member``), so a rerun finds the same folder;
 * is skipped when its ``sim.nc`` is ``complete`` and was made from the same config;
+* replaces a ``sim.nc`` that is not complete, and fails (recorded, the others go on) on a complete one
+  made from another config unless ``run.overwrite=true`` (:mod:`sphframe.run_folder`);
 * records how it ended in ``member.json`` (``complete``, ``skipped``, ``failed``) and, when it fails,
   the error in ``failed.json`` as well, then returns normally so that the launcher goes on;
 * divides the cores between the launcher's workers (:func:`member_threads`).
@@ -105,7 +107,7 @@ def override_attrs(task_overrides: Any) -> dict[str, str]:
 def _comparable(cfg: dict[str, Any]) -> dict[str, Any]:
     out = json.loads(json.dumps(cfg, default=str))
     run = out.get("run", {})
-    for k in ("threads", "progress", "progress_every"):
+    for k in ("threads", "progress", "progress_every", "overwrite"):
         run.pop(k, None)
     return out
 

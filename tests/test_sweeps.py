@@ -140,6 +140,40 @@ def test_failing_members_do_not_stop_the_others(tmp_path):
     assert np.isnan(ds["probe_pressure"].sel(fill_ratio=0.5, dt_fixed=0.002)).all()
 
 
+def test_a_member_replaces_an_unfinished_result_but_not_a_complete_one_of_another_config(config, tmp_path):
+    """A rerun member whose sim.nc is not complete runs again in its folder; one whose sim.nc is a complete
+    run of another config is recorded as failed (a configuration error naming run.overwrite) and its file
+    is left as it was, until run.overwrite=true (sphframe/run_folder.py)."""
+    from types import SimpleNamespace
+
+    from sphframe import runner
+    from sphframe.output import append_attrs
+
+    hc = SimpleNamespace(overrides=SimpleNamespace(task=[]), sweep=SimpleNamespace(dir=str(tmp_path)),
+                         job=SimpleNamespace(num=0))
+    d = tmp_path / "member"
+    nc = d / "sim.nc"
+
+    def member(*overrides: str) -> dict:
+        cfg = config("scene=still_tank", "run.dx=0.025", "run.output_dt=0.01", "run.progress=false", *overrides)
+        return sweep.run_member(lambda: runner.run(cfg, str(d), log=lambda s: None, replace_unfinished=True),
+                                cfg, str(d), hc)
+
+    assert member("run.t_end=0.02")["status"] == "complete"
+    append_attrs(str(nc), {"status": "stopped: marked by the test"})
+    assert member("run.t_end=0.02")["status"] == "complete"
+    with xr.open_dataset(nc) as ds:
+        assert ds.attrs["status"] == "complete"
+    before = nc.read_bytes()
+    record = member("run.t_end=0.03")
+    assert record["status"] == "failed" and record["error"] == "configuration error"
+    assert "already holds a complete run" in record["reason"] and "run.overwrite=true" in record["reason"]
+    assert nc.read_bytes() == before
+    assert member("run.t_end=0.03", "run.overwrite=true")["status"] == "complete"
+    with xr.open_dataset(nc) as ds:
+        assert ds.time.values[-1] == pytest.approx(0.03)
+
+
 def test_single_run_keeps_exit_codes(tmp_path):
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     res = subprocess.run([sys.executable, "-m", "sphframe", "scene=still_tank", "scene.fill_ratio=1.5",
