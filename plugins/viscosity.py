@@ -45,17 +45,22 @@ def artificial_term(alpha: float, c0: float, h: float) -> Term:
 
     dv_i/dt -= sum_j m_j Pi_ij grad_i W_ij, Pi_ij = -alpha c0 mu_ij / rho_ij for v_ij . x_ij < 0,
     mu_ij = h v_ij . x_ij / (r_ij^2 + 0.01 h^2), rho_ij = (rho_i + rho_j) / 2; else 0.
+
+    Written without a branch, mu_ij taking min(v_ij . x_ij, 0): once the flow develops, about half the
+    pairs approach, in no order a branch predictor can follow. With the branch, the traditional force
+    pass of the 24 000-particle dam break went from 2.2 ms per step on the initial lattice to 4.0-5.0 ms
+    after 1 000 steps; without it, from 1.9 to 2.5 ms (sphframe-bench --steps 1500: 5.96 -> 8.47
+    million particle-steps/s; README Speed).
     """
     return Term(
         name="artificial_viscosity",
         doc=artificial_term.__doc__ or "",
         reason=f"viscosity.alpha = {alpha} > 0",
         pair="""
-            vr = uij * xij + vij * yij
-            if vr < 0.0:
-                piij = -av_alpha_c0_h * vr / ((r2 + av_eta2) * 0.5 * (rho_i + rho_j))
-                acc_x -= m_j * piij * gx
-                acc_y -= m_j * piij * gy
+            vr = min(uij * xij + vij * yij, 0.0)
+            piij = -av_alpha_c0_h * vr / ((r2 + av_eta2) * 0.5 * (rho_i + rho_j))
+            acc_x -= m_j * piij * gx
+            acc_y -= m_j * piij * gy
         """,
         accumulators={"acc_x": "ax", "acc_y": "ay"},
         constants={"av_alpha_c0_h": alpha * c0 * h, "av_eta2": 0.01 * h * h},
