@@ -1,4 +1,4 @@
-"""The paper's cases at full resolution (slow: about 6 minutes per run on 2 cores; run with
+"""The paper's cases at full resolution (slow: 8-19 minutes per run on 2 cores in session 10; run with
 ``python -m pytest -m slow``).
 
 Reference: Liu, Zhou & Shao 2014, section 4 (REFERENCE.md section 1): with the 95 mm centre baffle
@@ -41,8 +41,8 @@ def test_baffle_lowers_the_p2_peak(runs) -> None:
     assert float(baffle.max()) < float(plain.max())
 
 
-@pytest.mark.xfail(strict=False, reason="measured at dx = 4 mm only: case-2 P2 amplitude 1 599 Pa against 4 522 Pa "
-                   "for case 1, whose P2 is dominated by impact spikes")
+@pytest.mark.xfail(strict=False, reason="measured at dx = 2.88 mm (session 10): case-2 P2 amplitude 1 421 Pa against "
+                   "3 618 Pa for case 1, whose P2 is dominated by impact spikes (at 4 mm: 1 599 against 4 522 Pa)")
 def test_case2_p2_is_much_larger_than_case1(runs) -> None:
     """P2 amplitude (peak minus mean) in case 2 at least twice that of case 1 (paper: 'much larger')."""
     amp = lambda ds: float((late(ds, "probe_pressure").sel(probe="P2") - late(ds, "probe_pressure").sel(probe="P2").mean()).max())

@@ -163,9 +163,10 @@ LONG_FAILS = {
     # session 5) it failed two: case1_theta0.3 (a particle through the floor at 1.2-1.3 m/s, t = 1.1 s) and
     # dam_break_overturning (a spray particle thrown into the roof corner at 10 m/s expanded to 0.70 rho0 at
     # t = 0.96 s).
-    # findings for traditional SPH (dynamic boundary), measured in session 4:
-    ("case1_theta0.3", "traditional"): "a spray particle thrown off at 4 m/s expands to 0.70 rho0 at t = 3.01 s "
-                                       "(density band 0.3)",
+    # findings for traditional SPH (dynamic boundary), measured in session 4 and again in session 10. In
+    # session 4 case1_theta0.3 failed too (a spray particle thrown off at 4 m/s expanded to 0.70 rho0 at
+    # t = 3.01 s); in session 10 it ran stable (lowest fluid density in the frames 0.88 rho0), so it is
+    # asserted now.
     ("case1_baffle", "traditional"): "a fluid particle enters the 2-row baffle plate at t = 0.27 s (dx = 4 mm)",
 }
 
