@@ -251,12 +251,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
             continue
         r = math.sqrt(r2)
         """))
-    # A recording pass first fills the list without a branch (an unconditional store, a conditional count),
-    # then runs its terms over the list: in a developed flow the support test of the cell scan mispredicts
-    # (case 1, improved, from t = 1 s: kgc matrix 1.73-1.78 -> 1.23-1.32 ms per step). Periodic grids keep
-    # the plain scan.
-    compact = record_neighbours and not periodic_x
-    if record_neighbours and not compact:
+    if record_neighbours:
         pair_body.append(f"if nb_cnt < {NEIGHBOUR_MAX}:\n    nbr_list[nb_base + nb_cnt] = j\nnb_cnt += 1\n")
     if rep_terms:
         pair_body.append("if kind_j == 2:\n    if is_fluid_i:\n")
@@ -281,15 +276,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         pair_body.append("if is_fluid_i:\n" + block("pair", fluid_terms, 4))
     cell_loop = textwrap.indent(PERIODIC_CELL_LOOP if periodic_x else CELL_LOOP, " " * 8)
     pairs = "".join(pair_body)
-    if compact:
-        keep = "" if wall_wall else "(is_fluid_i | (kind[j] == 0)) & "
-        scan = ("xij = xi - x[j]\nyij = yi - y[j]\nr2 = xij * xij + yij * yij\n"
-                + f"nbr_list[nb_base + min(nb_cnt, {NEIGHBOUR_MAX} - 1)] = j\n"
-                + f"nb_cnt += {keep}(r2 < support2) & (r2 >= rmin2)\n")
-        body.append(cell_loop.replace(" " * 16 + "kind_j = kind[j]\n", "") + textwrap.indent(scan, " " * 16))
-        body.append(textwrap.indent(LIST_LOOP.replace("range(nb_cnt)", f"range(min(nb_cnt, {NEIGHBOUR_MAX}))"), " " * 8)
-                    + textwrap.indent(pairs, " " * 12))
-    elif use_neighbours:
+    if use_neighbours:
         body.append(textwrap.indent(LIST_LOOP, " " * 8) + textwrap.indent(pairs, " " * 12))
     else:
         body.append(cell_loop + textwrap.indent(pairs, " " * (20 if periodic_x else 16)))
