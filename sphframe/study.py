@@ -83,13 +83,9 @@ def member_overrides(scene: StudyScene, variant: str, dx: float, quick: bool, th
 
 def finished(path: str) -> bool:
     """``path`` holds a complete run (status attribute ``complete``)."""
-    if not os.path.exists(path):
-        return False
-    try:
-        with xr.open_dataset(path) as ds:
-            return ds.attrs.get("status") == "complete"
-    except (OSError, ValueError):
-        return False
+    from sphframe.run_folder import existing_result
+
+    return existing_result(os.path.dirname(path)) == "complete"
 
 
 def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -> str:
