@@ -65,6 +65,15 @@ class KernelGradientCorrection(Correction):
     this setting keeps every fluid particle below 0.005 m/s (below 0.001 m/s after 1 s, also to 10 s);
     ``surface_det`` = 0 (surface row corrected) 0.007 m/s; the ``particle`` form with the plain
     continuity equation 0.047 m/s, the water at rest keeps moving.
+
+    The corrected continuity equation lets the fluid particles next to the walls pair up in long
+    violent runs (session 13; case 1 rolled to 0.3 rad, improved, dx = 5 mm): pairs closer than
+    0.05 dx 136 at t = 2.5 s and 1 384 at 4.6 s, most in the first row at the wall, against 9 and 5,
+    none at a wall, with ``continuity`` = false (plain continuity, conservative momentum), which keeps
+    water at rest as quiet (dx = 10 mm, 5 s: 0.0008 m/s against 0.0006 m/s). Corrected only in the
+    fluid-fluid pairs (plain with the dummy particles) it still formed 58 by 2.5 s, at the walls.
+    The default stays true: the setting the project's improved results were measured with, and the
+    energy-consistent pair of Bonet & Lok (README, Stability suite).
     """
 
     name = "kgc"

@@ -1,7 +1,7 @@
 """``sphframe-study accuracy``: what accuracy costs in time.
 
 Sweeps the method variants (traditional, + shepard, + kgc, improved, each of the two ends also with
-the Wendland C2 kernel) across three resolutions of every validation scene, runs each member into
+the Wendland C2 kernel, and improved with the plain continuity equation) across three resolutions of every validation scene, runs each member into
 ``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member already complete is not run again, a member that
 fails is recorded and the study goes on), then collects the members' ``error_*`` and ``cost_*``
 attributes into
@@ -36,6 +36,7 @@ VARIANTS: dict[str, list[str]] = {
     "improved": ["method=improved"],
     "traditional/wendland": ["method=traditional", "kernel=wendland_c2"],
     "improved/wendland": ["method=improved", "kernel=wendland_c2"],
+    "improved/plain_continuity": ["method=improved", "correction.kgc.continuity=false"],
 }
 
 

@@ -181,6 +181,30 @@ def test_hard_case_stays_stable_long(request, tmp_path, case: str, method: str) 
     assert_stable(ds, sim)
 
 
+PAIRING_CASE = ["scene=case1", "run.dx=0.005", "excitation.theta0=0.3", "run.t_end=2.5", "scene.output_dt=0.1"]
+
+
+@pytest.mark.slow
+def test_plain_continuity_keeps_the_improved_method_from_pairing_at_the_walls(tmp_path) -> None:
+    """Particle pairing (sphframe/pairing.py; Swegle, Hicks & Attaway 1995: kernels are flat at r = 0, so
+    nothing parts two particles that came close) in the long case 1 rolled to 0.3 rad, dx = 5 mm, to
+    t = 2.5 s. With the KGC-corrected continuity equation (the improved preset) the fluid particles
+    pair up in the first row next to the walls; with the plain one (correction.kgc.continuity=false)
+    they do not. Measured in session 13 (pairs closer than 0.05 dx at 1.0 / 1.5 / 2.0 / 2.5 s):
+    corrected 0 / 14 / 51 / 136, members' median distance to the nearest wall particle 0.70 dx, 93 %
+    within 1.5 dx; plain 0 / 5 / 4 / 9, median 9.6 dx, none within 1.5 dx (traditional SPH: 22, 8.1 dx).
+    Asserted, with margins for a chaotic count: corrected above 50 at the end, its members mostly at a
+    wall (median below 1.5 dx); plain below 30 in every frame, and stable by the suite's criteria."""
+    from sphframe.pairing import pair_wall_distance, pairing_series
+
+    corrected, _ = run_case(tmp_path / "corrected", PAIRING_CASE + ["method=improved"])
+    plain, sim = run_case(tmp_path / "plain", PAIRING_CASE + ["method=improved", "correction.kgc.continuity=false"])
+    assert_stable(plain, sim)
+    assert pairing_series(corrected, 0.05).values[-1] > 50
+    assert np.median(pair_wall_distance(corrected, -1, 0.05)) < 1.5
+    assert pairing_series(plain, 0.05).values.max() < 30
+
+
 def test_energy_budget_of_water_at_rest_is_closed(tmp_path) -> None:
     """At rest nothing does work and nothing moves: K stays 0 to round-off and W stays 0."""
     ds, sim = run_case(tmp_path, ["scene=still_tank", "run.t_end=0.3", "method=improved"])
