@@ -171,13 +171,20 @@ LONG_FAILS = {
 }
 
 
+# the long runs also take the improved method with the plain continuity equation, the setting that keeps
+# its particles from pairing up at the walls (test_plain_continuity_keeps_the_improved_method_from_pairing_at_the_walls);
+# measured in session 13, one run each: stable in all five cases
+LONG_METHODS = {method: [f"method={method}"] for method in METHODS}
+LONG_METHODS["improved_plain_continuity"] = ["method=improved", "correction.kgc.continuity=false"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", list(LONG_METHODS))
 @pytest.mark.parametrize("case", list(LONG))
 def test_hard_case_stays_stable_long(request, tmp_path, case: str, method: str) -> None:
     if (case, method) in LONG_FAILS:
         expect_failure(request, LONG_FAILS[(case, method)])
-    ds, sim = run_case(tmp_path, LONG[case] + [f"method={method}"])
+    ds, sim = run_case(tmp_path, LONG[case] + LONG_METHODS[method])
     assert_stable(ds, sim)
 
 
