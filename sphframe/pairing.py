@@ -52,7 +52,7 @@ def close_pairs(x: np.ndarray, y: np.ndarray, r: float) -> int:
 def close_pair_indices(x: np.ndarray, y: np.ndarray, r: float) -> np.ndarray:
     """The particle pairs closer than ``r``: an (n_pairs, 2) array of indices into ``x`` and ``y``."""
     xs, ys, order = _sorted(x, y)
-    out = np.zeros((close_pairs(x, y, r), 2), dtype=np.int64)
+    out = np.zeros((_close_pairs_sweep(xs, ys, float(r), np.zeros((0, 2), dtype=np.int64)), 2), dtype=np.int64)
     _close_pairs_sweep(xs, ys, float(r), out)
     return order[out]
 
@@ -78,9 +78,9 @@ def pair_wall_distance(ds: xr.Dataset, frame: int, fraction: float = 0.05) -> np
     fluid = kind == 0
     dx = float(ds.attrs["derived_dx"])
     x, y = ds.x.values[frame].astype(np.float64), ds.y.values[frame].astype(np.float64)
-    members = close_pair_indices(x[fluid], y[fluid], fraction * dx).ravel()
-    fx, fy = x[fluid][members], y[fluid][members]
-    return _nearest_distance(fx, fy, x[~fluid], y[~fluid]) / dx
+    fx, fy = x[fluid], y[fluid]
+    members = close_pair_indices(fx, fy, fraction * dx).ravel()
+    return _nearest_distance(fx[members], fy[members], x[~fluid], y[~fluid]) / dx
 
 
 def pairing_series(ds: xr.Dataset, fraction: float = 0.05) -> xr.DataArray:

@@ -1,10 +1,10 @@
 """``sphframe-study accuracy``: what accuracy costs in time.
 
 Sweeps the method variants (traditional, + shepard, + kgc, improved, each of the two ends also with
-the Wendland C2 kernel, and improved with the plain continuity equation) across three resolutions of every validation scene, runs each member into
-``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member already complete is not run again, a member that
-fails is recorded and the study goes on), then collects the members' ``error_*`` and ``cost_*``
-attributes into
+the Wendland C2 kernel, and improved with the plain continuity equation) across three resolutions of
+every validation scene, runs each member into ``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member
+already complete is not run again, a member that fails is recorded and the study goes on), then
+collects the members' ``error_*`` and ``cost_*`` attributes into
 
 - ``OUT/study.nc``: every metric and cost on the dimensions (scene, variant, level), with the
   resolution ``dx`` (scene, level) and the observed convergence order (scene, variant);

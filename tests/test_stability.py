@@ -204,8 +204,8 @@ def test_plain_continuity_keeps_the_improved_method_from_pairing_at_the_walls(tm
     wall (median below 1.5 dx); plain below 30 in every frame, and stable by the suite's criteria."""
     from sphframe.pairing import pair_wall_distance, pairing_series
 
-    corrected, _ = run_case(tmp_path / "corrected", PAIRING_CASE + ["method=improved"])
-    plain, sim = run_case(tmp_path / "plain", PAIRING_CASE + ["method=improved", "correction.kgc.continuity=false"])
+    corrected, _ = run_case(tmp_path / "corrected", PAIRING_CASE + LONG_METHODS["improved"])
+    plain, sim = run_case(tmp_path / "plain", PAIRING_CASE + LONG_METHODS["improved_plain_continuity"])
     assert_stable(plain, sim)
     assert pairing_series(corrected, 0.05).values[-1] > 50
     assert np.median(pair_wall_distance(corrected, -1, 0.05)) < 1.5
