@@ -18,7 +18,7 @@ run:
   t_end: ${scene.t_end}      # end time (s)
   output_dt: ${scene.output_dt}
   probe_dt: ${scene.probe_dt}
-  threads: 0                 # numba threads, 0 = all cores
+  threads: 0                 # numba threads, 0 = $SPHFRAME_THREADS if set, else all cores
   progress: true
   progress_every: 5.0
   max_steps: 0

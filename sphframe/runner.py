@@ -17,10 +17,27 @@ from sphframe.schema import check_output_dir
 from sphframe.simulation import Simulation
 
 
+THREADS_ENV = "SPHFRAME_THREADS"
+
+
+def default_threads() -> int:
+    """The thread count of ``run.threads = 0``: $SPHFRAME_THREADS where set (several runs sharing the
+    cores, e.g. the test suite's workers), else every core numba may use (NUMBA_NUM_THREADS)."""
+    value = os.environ.get(THREADS_ENV, "")
+    if value.strip():
+        try:
+            n = int(value)
+        except ValueError:
+            raise ValueError(f"{THREADS_ENV}={value!r}: expected a positive integer thread count") from None
+        if n < 1:
+            raise ValueError(f"{THREADS_ENV}={value!r}: expected a positive integer thread count")
+        return min(n, numba.config.NUMBA_NUM_THREADS)
+    return numba.config.NUMBA_NUM_THREADS
+
+
 def set_threads(n: int) -> int:
-    """Use ``n`` numba threads (0: all cores); returns the count in use."""
-    if n > 0:
-        numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+    """Use ``n`` numba threads (0: :func:`default_threads`); returns the count in use."""
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS) if n > 0 else default_threads())
     return numba.get_num_threads()
 
 

@@ -44,7 +44,7 @@ RUN_PARAMS = (
     Param("t_end", float, 1.0, "end time of this run (s)", low=0.0, low_open=True),
     Param("output_dt", float, 0.05, "interval between output frames (s)", low=0.0, low_open=True),
     Param("probe_dt", float, 0.005, "interval between probe samples (s)", low=0.0, low_open=True),
-    Param("threads", int, 0, "numba threads; 0 uses every core", low=0),
+    Param("threads", int, 0, "numba threads; 0 uses $SPHFRAME_THREADS if set, else every core", low=0),
     Param("progress", bool, True, "print progress (simulated time, steps/s, time left)"),
     Param("progress_every", float, 5.0, "seconds of wall time between progress lines", low=0.0, low_open=True),
     Param("max_steps", int, 0, "stop after this many steps; 0 means no limit", low=0),

@@ -63,7 +63,7 @@ SCENES: dict[str, StudyScene] = {
                    ["scene.output_dt=0.1"]),
         StudyScene("standing_wave", "wave_damping", [0.005, 0.0033333, 0.0025], [],
                    ["run.t_end=0.7"]),
-        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5], [1e-4, 5e-5], in_quick=True),
+        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5]),
     )
 }
 

@@ -7,7 +7,13 @@ from typing import Any
 
 import pytest
 
-from sphframe.cli import compose_config
+# The suite runs in two pytest-xdist workers (pyproject.toml addopts): one numba thread each, for the
+# runs in this process and the processes it starts, so two workers never put four threads on two
+# cores (README, Speed: a descheduled thread stalls every parallel kernel call).
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("SPHFRAME_THREADS", "1")
+
+from sphframe.cli import compose_config  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 REFERENCE_DATA = Path(__file__).parent.parent / "plugins" / "data"  # validation references, cited in its README
@@ -56,3 +62,14 @@ def quiet_run(tmp_path):
         return run_silently(cfg, out), out
 
     return _run
+
+
+# The modules that take longest (cold caches, one thread each), first: the workers take whole modules
+# (--dist loadfile) in collection order, so the longest start at once instead of ending the run alone.
+LONGEST_FIRST = ("test_study.py", "test_stability.py", "test_cdsbt.py", "test_sloshing.py", "test_output.py",
+                 "test_still_tank.py", "test_poiseuille.py", "test_nothing_lost.py", "test_sweeps.py")
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: file order kept within

@@ -201,6 +201,28 @@ def test_member_threads_divide_the_cores(monkeypatch):
     assert sweep.default_workers() == 4
 
 
+def test_run_threads_zero_means_sphframe_threads_or_every_core(monkeypatch):
+    """``run.threads = 0`` takes $SPHFRAME_THREADS where set (the suite's workers set 1), else every
+    core numba may use; a non-positive or non-integer value stops with the variable and its value."""
+    import numba
+
+    from sphframe import runner
+
+    before = numba.get_num_threads()
+    try:
+        monkeypatch.setenv("SPHFRAME_THREADS", "1")
+        assert runner.set_threads(0) == 1
+        assert runner.set_threads(2) == min(2, numba.config.NUMBA_NUM_THREADS)  # explicit wins
+        monkeypatch.delenv("SPHFRAME_THREADS")
+        assert runner.set_threads(0) == numba.config.NUMBA_NUM_THREADS
+        for bad in ("zero", "0", "-2"):
+            monkeypatch.setenv("SPHFRAME_THREADS", bad)
+            with pytest.raises(ValueError, match=f"SPHFRAME_THREADS='{bad}': expected a positive integer"):
+                runner.set_threads(0)
+    finally:
+        numba.set_num_threads(before)
+
+
 def test_first_mode_period_rectangular():
     """A 1 m wide, 1 m high box half full: T1 = 2 pi / sqrt(g k tanh(k h)), k = pi."""
     import math
