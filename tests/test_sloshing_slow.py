@@ -56,3 +56,36 @@ def test_full_runs_stay_contained_and_finite(runs, scene: str) -> None:
     last = ds.isel(time=-1)
     assert np.isfinite(last.x.values[fluid]).all() and np.isfinite(last.p.values[fluid]).all()
     assert float(ds.time[-1]) == pytest.approx(4.6)
+
+
+def baffle_swing_ratio(plain: xr.Dataset, baffle: xr.Dataset) -> float:
+    """Mean free-surface swing at the gauges after 1.5 s with the baffle over that without it."""
+    swing = lambda ds: float((late(ds, "gauge_elevation").max("probe_time")
+                              - late(ds, "gauge_elevation").min("probe_time")).mean())
+    return swing(baffle) / swing(plain)
+
+
+@pytest.fixture(scope="module")
+def continuity_runs(tmp_path_factory):
+    """Case 1 with and without the baffle at dx = 5 mm, improved, with the corrected (the preset) and
+    the plain continuity equation (about 8 min each on one thread of session 14's machine)."""
+    from conftest import run_scene
+
+    settings = {"corrected": [], "plain": ["correction.kgc.continuity=false"]}
+    return {(scene, name): run_scene(tmp_path_factory.mktemp(f"{scene}_{name}"), f"scene={scene}",
+                                     "method=improved", "run.dx=0.005", *extra)[1]
+            for scene in ("case1", "case1_baffle") for name, extra in settings.items()}
+
+
+def test_the_baffle_damps_less_with_the_plain_continuity_equation(continuity_runs) -> None:
+    """Why the improved preset keeps the KGC-corrected continuity equation although the plain one keeps
+    the particles from pairing at the walls (tests/test_stability.py): with the plain one the baffle no
+    longer damps the sloshing as the paper reports (Liu, Zhou & Shao 2014, section 4: strongly damped).
+    Measured in session 14 (dx = 5 mm): swing ratio 0.48 corrected (0.090 against 0.187 m), 0.71 plain
+    (0.135 against 0.191 m); the case without baffle swings alike with both (0.187 and 0.191 m). For
+    scale, a 5 % smaller time step (integrator.cfl=0.19) moved the baffle's swing by 0.004 m corrected
+    and 0.012 m plain (ratios 0.46 and 0.77), against 0.045 m between the two equations."""
+    ratio = {name: baffle_swing_ratio(continuity_runs["case1", name], continuity_runs["case1_baffle", name])
+             for name in ("corrected", "plain")}
+    assert ratio["corrected"] < 0.6
+    assert ratio["plain"] > 0.6
