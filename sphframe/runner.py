@@ -25,10 +25,7 @@ def default_threads() -> int:
     cores, e.g. the test suite's workers), else every core numba may use (NUMBA_NUM_THREADS)."""
     value = os.environ.get(THREADS_ENV, "")
     if value.strip():
-        try:
-            n = int(value)
-        except ValueError:
-            raise ValueError(f"{THREADS_ENV}={value!r}: expected a positive integer thread count") from None
+        n = int(value) if value.strip().lstrip("+-").isdigit() else 0
         if n < 1:
             raise ValueError(f"{THREADS_ENV}={value!r}: expected a positive integer thread count")
         return min(n, numba.config.NUMBA_NUM_THREADS)
