@@ -26,14 +26,18 @@ def late(ds: xr.Dataset, var: str, t0: float = 1.5) -> xr.DataArray:
     return ds[var].sel(probe_time=slice(t0, None))
 
 
+def gauge_swing(ds: xr.Dataset) -> float:
+    """Free-surface swing (max - min) after 1.5 s, averaged over the gauges (m)."""
+    g = late(ds, "gauge_elevation")
+    return float((g.max("probe_time") - g.min("probe_time")).mean())
+
+
 def test_baffle_damps_the_sloshing(runs) -> None:
     """Free-surface swing at both gauges after the first period: at most 60 % of the case without baffle.
     Measured (improved, dx = 2.88 mm, session 4): 0.086 m with the baffle against 0.192 m without (ratio
     0.45). With the session-2 wall (r_c = 1.5 dx, k = 0.01, dummy pressure floored at 0) it was 0.152
     against 0.191 m (0.79), and this was a strict expected failure."""
-    plain, baffle = (late(runs[k], "gauge_elevation") for k in ("case1", "case1_baffle"))
-    swing = lambda g: float((g.max("probe_time") - g.min("probe_time")).mean())
-    assert swing(baffle) < 0.6 * swing(plain)
+    assert gauge_swing(runs["case1_baffle"]) < 0.6 * gauge_swing(runs["case1"])
 
 
 def test_baffle_lowers_the_p2_peak(runs) -> None:
@@ -60,9 +64,7 @@ def test_full_runs_stay_contained_and_finite(runs, scene: str) -> None:
 
 def baffle_swing_ratio(plain: xr.Dataset, baffle: xr.Dataset) -> float:
     """Mean free-surface swing at the gauges after 1.5 s with the baffle over that without it."""
-    swing = lambda ds: float((late(ds, "gauge_elevation").max("probe_time")
-                              - late(ds, "gauge_elevation").min("probe_time")).mean())
-    return swing(baffle) / swing(plain)
+    return gauge_swing(baffle) / gauge_swing(plain)
 
 
 @pytest.fixture(scope="module")
