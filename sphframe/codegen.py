@@ -32,6 +32,7 @@ import hashlib
 import importlib.util
 import inspect
 import os
+import re
 import sys
 import tempfile
 import textwrap
@@ -150,7 +151,7 @@ for cy in range(max(cyi - 1, 0), min(cyi + 2, ncy)):
 """
 
 
-NEIGHBOUR_LIST = ("nbr_list", "nbr_count")
+NEIGHBOUR_LIST = ("nbr_list", "nbr_count", "nbr_fac")
 NEIGHBOUR_MAX = "nbr_max"  # the list stride, an int in the loop
 NEIGHBOUR_MAX_CONSTANT = NEIGHBOUR_MAX + "_f"  # ... passed as a float in the constant array
 
@@ -171,10 +172,13 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     ``periodic_x``: minimum-image pairs across x = xmin and x = xmin + period (constant ``period_x``).
     ``record_neighbours``: the pass also writes, for each particle i it visits, the indices j of every
     particle within the support (all kinds) to ``nbr_list[i * nbr_max:]`` (the first ``nbr_max`` of
-    them) and their number to ``nbr_count[i]``, and returns how many particles have more than
-    ``nbr_max`` (the caller then grows the list and runs the pass again: :class:`NeighbourList`).
-    ``use_neighbours``: the pass reads its pairs from that list instead of scanning the cells; valid
-    while no position has changed since the recording pass and no count exceeds ``nbr_max``. Neither is
+    them), beside each the kernel factor F_ij = (dW/dr)(r_ij) / r_ij to ``nbr_fac`` (not for
+    repulsive particles, kind 2, which take no kernel), and their number to ``nbr_count[i]``, and
+    returns how many particles have more than ``nbr_max`` (the caller then grows the list and runs the
+    pass again: :class:`NeighbourList`).
+    ``use_neighbours``: the pass reads its pairs and their F_ij from that list instead of scanning the
+    cells and evaluating the kernel (r is then computed only where a snippet reads it); valid while no
+    position has changed since the recording pass and no count exceeds ``nbr_max``. Neither is
     available with ``periodic_x``."""
     if periodic_x and (record_neighbours or use_neighbours):
         raise ValueError("neighbour lists are not available in periodic passes")
@@ -244,23 +248,29 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     if not wall_wall:
         pair_body.append("if not is_fluid_i and kind_j != 0:\n    continue\n")
     pair_body.append("xij = xi - x[j] + xshift\n" if periodic_x else "xij = xi - x[j]\n")
-    pair_body.append(textwrap.dedent("""\
-        yij = yi - y[j]
-        r2 = xij * xij + yij * yij
-        if r2 >= support2 or r2 < rmin2:
-            continue
-        r = math.sqrt(r2)
-        """))
+    pair_body.append("yij = yi - y[j]\nr2 = xij * xij + yij * yij\n")
+    # a listed pair lies in the support, and its dW/dr / r was stored when it was recorded: r is taken
+    # only where a snippet reads it
+    needs_r = not use_neighbours or needs_w or any(re.search(r"\br\b", t.pair) for t in terms)
+    if not use_neighbours:
+        pair_body.append("if r2 >= support2 or r2 < rmin2:\n    continue\n")
+    if needs_r:
+        pair_body.append("r = math.sqrt(r2)\n")
     if record_neighbours:
         pair_body.append(f"if nb_cnt < {NEIGHBOUR_MAX}:\n    nbr_list[nb_base + nb_cnt] = j\nnb_cnt += 1\n")
     if rep_terms:
-        pair_body.append("if kind_j == 2:\n    if is_fluid_i:\n")
+        pair_body.append("if kind_j == 2:\n" + ("" if needs_r else "    r = math.sqrt(r2)\n") + "    if is_fluid_i:\n")
         pair_body.append(block("pair", rep_terms, 8))
         pair_body.append("    continue\n")
     elif skip_repulsive:
         pair_body.append("if kind_j == 2:\n    continue\n")
+    if use_neighbours:
+        pair_body.append("fac = nbr_fac[nb_base + kk]\n")
+    else:
+        pair_body.append("fac = kernel_dwdr(r, hinv, sigma) / r\n")
+    if record_neighbours:
+        pair_body.append(f"if nb_cnt <= {NEIGHBOUR_MAX}:\n    nbr_fac[nb_base + nb_cnt - 1] = fac\n")
     pair_body.append(textwrap.dedent("""\
-        fac = kernel_dwdr(r, hinv, sigma) / r
         gx = fac * xij
         gy = fac * yij
         uij = ui - u[j]

@@ -105,7 +105,8 @@ CELL_REACH = 2  # non-periodic grids: cells of support / CELL_REACH, CELL_REACH 
 
 def neighbour_list_size(support_over_dx: float) -> int:
     """Entries per particle of a recorded neighbour list: 1.5 times the pi (support / dx)^2 particles
-    in the support at rest, plus 8 (wall rows), 40 at h = 1.3 dx: 160 B per particle. Measured on the
+    in the support at rest, plus 8 (wall rows), 40 at h = 1.3 dx: 480 B per particle (an int32 index
+    and a float64 kernel factor per entry). Measured on the
     improved dam break at dx = a/50 (to t = 1.2 s): median 21 entries, 99.9 % of the particles below 38,
     2 of 5 000 above 40. When a particle has more, :class:`NeighbourList` grows: the list is never
     truncated."""
@@ -116,7 +117,8 @@ class NeighbourList:
     """The pairs a recording pass found in this step, read again by a later pass of the same step.
 
     Particle i's neighbours are ``nbr_list[i * stride : i * stride + nbr_count[i]]``, in cell-scan
-    order. The recording pass returns how many particles found more than ``stride``; then
+    order, and ``nbr_fac`` at the same places holds each pair's kernel factor (dW/dr)(r_ij) / r_ij,
+    so the reading pass neither takes a square root nor evaluates the kernel. The recording pass returns how many particles found more than ``stride``; then
     :meth:`grow` widens every row to the largest count plus a quarter, and the caller rebinds the
     passes and runs the recording pass again, so no pair is ever dropped (the width stays for the
     rest of the run).
@@ -126,7 +128,8 @@ class NeighbourList:
         self.stride = int(stride)
         self.grown = 0
         self.arrays = {"nbr_list": np.zeros(n * self.stride, dtype=np.int32),
-                       "nbr_count": np.zeros(n, dtype=np.int32)}
+                       "nbr_count": np.zeros(n, dtype=np.int32),
+                       "nbr_fac": np.zeros(n * self.stride, dtype=np.float64)}
 
     @property
     def counts(self) -> np.ndarray:
@@ -136,7 +139,9 @@ class NeighbourList:
         """Widen the rows for the largest recorded count; returns the new stride."""
         largest = int(self.counts.max())
         self.stride = max(largest + largest // 4, self.stride + 1)
-        self.arrays["nbr_list"] = np.zeros(self.counts.shape[0] * self.stride, dtype=np.int32)
+        n = self.counts.shape[0]
+        self.arrays["nbr_list"] = np.zeros(n * self.stride, dtype=np.int32)
+        self.arrays["nbr_fac"] = np.zeros(n * self.stride, dtype=np.float64)
         self.grown += 1
         return self.stride
 

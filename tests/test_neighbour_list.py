@@ -1,6 +1,7 @@
 """The force pass of the improved method reuses the pairs that the KGC matrix pass found earlier in the
-same step (sphframe/codegen.py, ``record_neighbours`` / ``use_neighbours``). It visits the same pairs in
-the same order as the cell scan, so the numbers must be bit-identical, also where a particle has more
+same step, with each pair's kernel factor (dW/dr) / r (sphframe/codegen.py, ``record_neighbours`` /
+``use_neighbours``). It visits the same pairs in the same order as the cell scan, so the numbers must be
+bit-identical, also where a particle has more
 neighbours than a row of the list holds (the list then grows and the recording pass runs again,
 sphframe/neighbours.py ``NeighbourList``)."""
 from __future__ import annotations
@@ -48,7 +49,7 @@ def test_overfull_list_grows_and_keeps_every_pair(config, cell_scan, monkeypatch
     counts = nlist.counts[sim.state.fields["kind"] == 0]
     assert nlist.grown >= 1 and nlist.stride > 18 and (counts > 18).sum() > 100
     assert counts.max() <= nlist.stride
-    assert nlist.arrays["nbr_list"].shape == (sim.state.n * nlist.stride,)
+    assert nlist.arrays["nbr_list"].shape == nlist.arrays["nbr_fac"].shape == (sim.state.n * nlist.stride,)
     for k in FIELDS:
         assert np.array_equal(listed[k], cell_scan[1][k]), k
 
@@ -57,3 +58,39 @@ def test_no_list_where_the_force_pass_visits_wall_particles(config) -> None:
     """Traditional SPH: dynamic wall particles integrate continuity, the list (fluid only) is not used."""
     sim = Simulation.build(config("scene=dam_break", "run.dx=0.05", "scene.probes=[]"))
     assert sim.neighbour_list is None and "neighbour_list" not in sim.graph.get("forces").reads
+
+
+def cubic_spline_dwdr_over_r(r: np.ndarray, h: float) -> np.ndarray:
+    """(dW/dr) / r of the 2D cubic spline, sigma = 10 / (7 pi h^2) (Monaghan 1992, Annu. Rev. Astron.
+    Astrophys. 30:543, eq. 2.6): W = sigma (1 - 1.5 q^2 + 0.75 q^3) for q < 1 and sigma / 4 (2 - q)^3
+    for 1 <= q < 2, q = r / h, differentiated by hand."""
+    q = r / h
+    sigma = 10.0 / (7.0 * np.pi * h * h)
+    dwdr = np.where(q < 1.0, sigma / h * (-3.0 * q + 2.25 * q * q), -0.75 * sigma / h * (2.0 - q) ** 2)
+    return dwdr / r
+
+
+def test_the_list_holds_every_pair_in_the_support_with_its_kernel_factor(config) -> None:
+    """After the first evaluation (positions as recorded), each fluid particle's row holds exactly the
+    particles within the support 2h (a brute-force search over all particles) and, beside each
+    non-repulsive one, the cubic spline's (dW/dr) / r at that distance, which the force pass reads
+    instead of evaluating the kernel."""
+    cfg = config("scene=dam_break", "method=improved", "run.dx=0.05", "scene.probes=[]", "run.output=false")
+    sim = Simulation.build(cfg)
+    sim.prepare()
+    f, nlist, h = sim.state.fields, sim.neighbour_list, sim.derived.h
+    x, y, kind = f["x"], f["y"], f["kind"]
+    rows, facs = nlist.arrays["nbr_list"], nlist.arrays["nbr_fac"]
+    checked = 0
+    for i in np.flatnonzero(kind == 0):
+        start = i * nlist.stride
+        listed = rows[start:start + nlist.counts[i]]
+        r_all = np.hypot(x[i] - x, y[i] - y)
+        inside = np.flatnonzero((r_all < 2.0 * h) & (np.arange(x.size) != i))
+        assert np.array_equal(np.sort(listed), inside), i
+        kernel_pairs = kind[listed] != 2
+        r = np.hypot(x[i] - x[listed], y[i] - y[listed])[kernel_pairs]
+        fac = facs[start:start + nlist.counts[i]][kernel_pairs]
+        np.testing.assert_allclose(fac, cubic_spline_dwdr_over_r(r, h), rtol=1e-12, atol=0.0)
+        checked += fac.size
+    assert checked > 15 * int((kind == 0).sum())
