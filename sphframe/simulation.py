@@ -499,8 +499,8 @@ class Simulation:
                               tuple(sorted({w for t in cp.terms for w in t.writes}))
                               + (("rho",) if cp.after is not None else ())
                               + (("neighbour_list",) if record else ()),
-                              cp.reason + (f"; records each fluid particle's neighbours (rows of {nlist.stride}, "
-                                           "widened when a particle has more) for the force pass"
+                              cp.reason + (f"; records each fluid particle's neighbours and their kernel factors (dW/dr)/r "
+                                           f"(rows of {nlist.stride}, widened when a particle has more) for the force pass"
                                            if record and nlist is not None else ""),
                               schedule=cp.schedule, every=cp.every, terms=cp.terms)
                 if cp.schedule == "every":
