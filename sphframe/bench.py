@@ -3,6 +3,8 @@
 Each case is built from the same Hydra configs as a run, warmed up (every kernel
 compiled by one force evaluation) and then stepped a fixed number of steps
 without output. particle-steps per second = (fluid + wall particles) x steps / seconds.
+``--passes`` instead times each generated neighbour pass alone, interleaved on one state
+(:func:`time_passes`): the profile to read before optimising.
 """
 from __future__ import annotations
 
@@ -78,6 +80,58 @@ def pruning(steps: int) -> list[dict[str, Any]]:
     return [bench_case(name, ov, steps, keep_probes=True) for name, ov in PRUNING.items()]
 
 
+def time_passes(sim: Any, rounds: int) -> dict[str, dict[str, float]]:
+    """Each generated neighbour pass of ``sim`` called alone on its current state, round-robin
+    ``rounds`` times: the minimum and median ms per call, how often the run calls it, and the minimum
+    per step.
+
+    A pass writes only its own outputs from the state it reads, so the calls repeat the same work
+    (``tests/test_bench.py``); the recording pass comes before the passes that read its list in every
+    round. Minima of interleaved calls are what survives another tenant on the cores (README, Speed),
+    so two passes, or two versions of one, compare within one run."""
+    import statistics
+
+    calls = {name: (npass.func, npass._args) for name, npass in sim.passes.items()}
+    seconds: dict[str, list[float]] = {name: [] for name in calls}
+    for func, args in calls.values():
+        func(*args)
+    for _ in range(rounds):
+        for name, (func, args) in calls.items():
+            t0 = time.perf_counter()
+            func(*args)
+            seconds[name].append(time.perf_counter() - t0)
+    out = {}
+    for name, t in seconds.items():
+        stage = sim.graph.get(name)
+        every = stage.every if stage.schedule == "every" else 1
+        out[name] = {"min_ms": 1e3 * min(t), "median_ms": 1e3 * statistics.median(t), "every": every,
+                     "min_ms_per_step": 1e3 * min(t) / every}
+    return out
+
+
+def pass_timings(name: str, overrides: list[str], warm_steps: int, rounds: int) -> dict[str, Any]:
+    """:func:`time_passes` on one case after ``warm_steps`` steps and a fresh neighbour search."""
+    from sphframe.simulation import Simulation
+
+    cfg = compose_config(overrides + ["scene.probes=[]", "scene.gauges=[]", "run.output=false", "run.progress=false",
+                                      f"run.max_steps={warm_steps}", "run.t_end=1000"])
+    sim = Simulation.build(cfg)
+    sim.run(log=lambda s: None)
+    sim.graph.get("neighbour_search").run()
+    return {"case": name, "particles": sim.state.n, "steps_before": sim.state.step, "rounds": rounds,
+            "threads": numba.get_num_threads(), "passes": time_passes(sim, rounds)}
+
+
+def print_passes(row: dict[str, Any]) -> None:
+    total = sum(v["min_ms_per_step"] for v in row["passes"].values())
+    print(f"{row['case']} ({row['particles']} particles, after {row['steps_before']} steps, {row['rounds']} rounds, "
+          f"{row['threads']} threads)")
+    print(f"  {'pass':<18} {'min ms':>8} {'median ms':>10} {'runs every':>11} {'min ms per step':>16} {'share':>6}")
+    for pname, v in row["passes"].items():
+        print(f"  {pname:<18} {v['min_ms']:>8.3f} {v['median_ms']:>10.3f} {v['every']:>5} steps "
+              f"{v['min_ms_per_step']:>16.3f} {v['min_ms_per_step'] / total:>6.0%}")
+
+
 SCALING = {"10k": 0.01414, "100k": 0.004472, "1M": 0.001414}  # dam break, n_fluid = 2 a^2 / dx^2, a = 1 m
 
 
@@ -125,6 +179,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=0, help="numba threads (0: all cores)")
     ap.add_argument("--scaling", action="store_true", help="dam break at 10k, 100k and 1M fluid particles")
     ap.add_argument("--pruning", action="store_true", help="case 1 with each effect left out, against the full graph")
+    ap.add_argument("--passes", action="store_true", help="each generated neighbour pass timed alone, "
+                    "interleaved on one state after --steps steps: minimum and median ms per call")
+    ap.add_argument("--rounds", type=int, default=40, help="with --passes: calls of each pass (default 40)")
     ap.add_argument("--scaling-member", choices=list(SCALING), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.threads > 0:
@@ -149,6 +206,14 @@ def main(argv: list[str] | None = None) -> None:
         print("\ntime per particle-step against the full graph (what leaving an effect out saves):")
         for r in rows[1:]:
             print(f"  {r['case']:<24} {r['particle_steps_per_s'] / full['particle_steps_per_s']:5.2f} x the speed")
+        return
+    if args.passes:
+        for c in args.cases:
+            row = pass_timings(c, BENCH_CASES[c], args.steps, args.rounds)
+            if args.json:
+                print(json.dumps(row))
+            else:
+                print_passes(row)
         return
     rows = [bench_case(c, BENCH_CASES[c], args.steps) for c in args.cases]
     if args.json:
