@@ -38,14 +38,20 @@ def baseline(case: str) -> str:
     return case.split("+")[0].replace("_improved", "")
 
 
+def bench_config(overrides: list[str], steps: int, keep_probes: bool = False) -> dict[str, Any]:
+    """The config of one case, stopped after ``steps`` steps, with no output (and no probes or gauges
+    unless ``keep_probes``)."""
+    extra = [] if keep_probes else ["scene.probes=[]", "scene.gauges=[]"]
+    return compose_config(overrides + extra + ["run.output=false", "run.progress=false", f"run.max_steps={steps}",
+                                               "run.t_end=1000"])
+
+
 def bench_case(name: str, overrides: list[str], steps: int, keep_probes: bool = False) -> dict[str, Any]:
     """Build, compile and time ``steps`` steps of one case with the run's own loop (probes at their
     interval, the guard every N steps, no output); compile and set-up are timed apart."""
     from sphframe.simulation import Simulation
 
-    extra = [] if keep_probes else ["scene.probes=[]", "scene.gauges=[]"]
-    cfg = compose_config(overrides + extra + ["run.output=false", "run.progress=false", f"run.max_steps={steps}",
-                                              "run.t_end=1000"])
+    cfg = bench_config(overrides, steps, keep_probes)
     t0 = time.perf_counter()
     sim = Simulation.build(cfg)
     build_s = time.perf_counter() - t0
@@ -109,15 +115,20 @@ def time_passes(sim: Any, rounds: int) -> dict[str, dict[str, float]]:
     return out
 
 
-def pass_timings(name: str, overrides: list[str], warm_steps: int, rounds: int) -> dict[str, Any]:
-    """:func:`time_passes` on one case after ``warm_steps`` steps and a fresh neighbour search."""
+def warmed_simulation(overrides: list[str], warm_steps: int) -> Any:
+    """One case stepped ``warm_steps`` steps, then sorted again for its current positions: the state
+    :func:`time_passes` times."""
     from sphframe.simulation import Simulation
 
-    cfg = compose_config(overrides + ["scene.probes=[]", "scene.gauges=[]", "run.output=false", "run.progress=false",
-                                      f"run.max_steps={warm_steps}", "run.t_end=1000"])
-    sim = Simulation.build(cfg)
+    sim = Simulation.build(bench_config(overrides, warm_steps))
     sim.run(log=lambda s: None)
     sim.graph.get("neighbour_search").run()
+    return sim
+
+
+def pass_timings(name: str, overrides: list[str], warm_steps: int, rounds: int) -> dict[str, Any]:
+    """:func:`time_passes` on one case after ``warm_steps`` steps and a fresh neighbour search."""
+    sim = warmed_simulation(overrides, warm_steps)
     return {"case": name, "particles": sim.state.n, "steps_before": sim.state.step, "rounds": rounds,
             "threads": numba.get_num_threads(), "passes": time_passes(sim, rounds)}
 

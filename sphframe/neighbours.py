@@ -118,7 +118,8 @@ class NeighbourList:
 
     Particle i's neighbours are ``nbr_list[i * stride : i * stride + nbr_count[i]]``, in cell-scan
     order, and ``nbr_fac`` at the same places holds each pair's kernel factor (dW/dr)(r_ij) / r_ij,
-    so the reading pass neither takes a square root nor evaluates the kernel. The recording pass returns how many particles found more than ``stride``; then
+    so the reading pass neither takes a square root nor evaluates the kernel. The recording pass
+    returns how many particles found more than ``stride``; then
     :meth:`grow` widens every row to the largest count plus a quarter, and the caller rebinds the
     passes and runs the recording pass again, so no pair is ever dropped (the width stays for the
     rest of the run).
@@ -127,9 +128,8 @@ class NeighbourList:
     def __init__(self, n: int, stride: int) -> None:
         self.stride = int(stride)
         self.grown = 0
-        self.arrays = {"nbr_list": np.zeros(n * self.stride, dtype=np.int32),
-                       "nbr_count": np.zeros(n, dtype=np.int32),
-                       "nbr_fac": np.zeros(n * self.stride, dtype=np.float64)}
+        self.arrays = {"nbr_count": np.zeros(n, dtype=np.int32)}
+        self._allocate_rows()
 
     @property
     def counts(self) -> np.ndarray:
@@ -139,11 +139,15 @@ class NeighbourList:
         """Widen the rows for the largest recorded count; returns the new stride."""
         largest = int(self.counts.max())
         self.stride = max(largest + largest // 4, self.stride + 1)
-        n = self.counts.shape[0]
-        self.arrays["nbr_list"] = np.zeros(n * self.stride, dtype=np.int32)
-        self.arrays["nbr_fac"] = np.zeros(n * self.stride, dtype=np.float64)
+        self._allocate_rows()
         self.grown += 1
         return self.stride
+
+    def _allocate_rows(self) -> None:
+        """Rows of ``stride`` entries per particle: the neighbour indices and their kernel factors."""
+        size = self.counts.shape[0] * self.stride
+        self.arrays["nbr_list"] = np.zeros(size, dtype=np.int32)
+        self.arrays["nbr_fac"] = np.zeros(size, dtype=np.float64)
 
 
 class CellGrid:

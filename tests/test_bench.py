@@ -8,15 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphframe.bench import time_passes
-from sphframe.simulation import Simulation
+from sphframe.bench import BENCH_CASES, time_passes, warmed_simulation
 
 
-def test_timed_passes_repeat_the_same_work(config) -> None:
-    sim = Simulation.build(config("scene=still_tank", "method=improved", "scene.probes=[]", "run.output=false",
-                                  "run.progress=false", "run.max_steps=30", "run.t_end=1000"))
-    sim.run(log=lambda s: None)
-    sim.graph.get("neighbour_search").run()
+def test_timed_passes_repeat_the_same_work() -> None:
+    sim = warmed_simulation(BENCH_CASES["still_tank_improved"], 30)
     for npass in sim.passes.values():
         npass.func(*npass._args)
     fields = {k: v.copy() for k, v in sim.state.fields.items()}
