@@ -101,7 +101,10 @@ def _func_ref(func: Any) -> tuple[str, str, str]:
 
 PERIOD_CONSTANT = "period_x"
 
-# the neighbour loop head (non-periodic): 2 CELL_REACH + 1 rows of 2 CELL_REACH + 1 contiguous cells
+# the neighbour loop head (non-periodic): 2 CELL_REACH + 1 rows of 2 CELL_REACH + 1 contiguous cells.
+# Neighbour indices j are unsigned: numba wraps a negative index around (a compare and a select at
+# every array access), which an unsigned one skips (case 1 at t = 1 s, one thread, the same numbers:
+# KGC matrix pass 0.82x, force pass over the list 0.73x)
 CELL_LOOP = """\
 cxi = int((xi - xmin) * cell_inv)
 cyi = int((yi - ymin) * cell_inv)
@@ -111,7 +114,7 @@ cx0 = max(cxi - REACH, 0)
 cx1 = min(cxi + REACH, ncx - 1)
 for cy in range(max(cyi - REACH, 0), min(cyi + REACH + 1, ncy)):
     row = cy * ncx
-    for j in range(cell_start[row + cx0], cell_start[row + cx1 + 1]):
+    for j in range(np.uint64(cell_start[row + cx0]), np.uint64(cell_start[row + cx1 + 1])):
         kind_j = kind[j]
 """.replace("REACH", str(CELL_REACH))
 
@@ -139,17 +142,24 @@ for cy in range(max(cyi - 1, 0), min(cyi + 2, ncy)):
     row = cy * ncx
     for seg in range(nseg):
         if seg == 0:
-            j0 = cell_start[row + cx0]
-            j1 = cell_start[row + cx1 + 1]
+            j0 = np.uint64(cell_start[row + cx0])
+            j1 = np.uint64(cell_start[row + cx1 + 1])
             xshift = 0.0
         else:
-            j0 = cell_start[row + cxw]
-            j1 = cell_start[row + cxw + 1]
+            j0 = np.uint64(cell_start[row + cxw])
+            j1 = np.uint64(cell_start[row + cxw + 1])
             xshift = xwrap
         for j in range(j0, j1):
             kind_j = kind[j]
 """
 
+
+# LLVM fast-math flags of every generated pass. 'contract' (fused multiply-add) is the one that pays:
+# without it the force pass takes 1.4x as long. 'reassoc' (and 'arcp', 'afn') are left out: they let
+# the optimiser reorder sums and products by the shape of the surrounding code, so that two passes
+# doing the same arithmetic (the KGC matrix pass with and without recording the neighbour list) round
+# differently; with fused multiply-adds alone they agree bit for bit (tests/test_neighbour_list.py).
+FASTMATH = ("contract", "ninf", "nnan", "nsz")  # written as a set literal in this order: the source stays the same
 
 NEIGHBOUR_LIST = ("nbr_list", "nbr_count", "nbr_fac")
 NEIGHBOUR_MAX = "nbr_max"  # the list stride, an int in the loop
@@ -157,8 +167,8 @@ NEIGHBOUR_MAX_CONSTANT = NEIGHBOUR_MAX + "_f"  # ... passed as a float in the co
 
 # the neighbour loop head of a pass that reuses the list recorded earlier in the step
 LIST_LOOP = """\
-for kk in range(nb_cnt):
-    j = nbr_list[nb_base + kk]
+for kk in range(np.uint64(nb_cnt)):
+    j = np.uint64(nbr_list[nb_base + kk])
     kind_j = kind[j]
 """
 
@@ -242,7 +252,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     if fluid_terms and block("init", fluid_terms, 12):
         body.append("        if is_fluid_i:\n" + block("init", fluid_terms, 12))
     if record_neighbours or use_neighbours:
-        body.append(f"        nb_base = i * {NEIGHBOUR_MAX}\n")
+        base = f"i * {NEIGHBOUR_MAX}"
+        body.append(f"        nb_base = {f'np.uint64({base})' if use_neighbours else base}\n")
         body.append("        nb_cnt = nbr_count[i]\n" if use_neighbours else "        nb_cnt = 0\n")
     pair_body = []  # the j-loop body, indented from column 0
     if not wall_wall:
@@ -305,7 +316,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         "import math\nimport numpy as np\nfrom numba import njit, prange\n"
         f"from {kmod} import {kw} as kernel_w\nfrom {dmod} import {dd} as kernel_dwdr\n"
         f"# kernel source hash: {hashlib.sha1((kwsrc + ddsrc).encode()).hexdigest()}\n\n\n"
-        "@njit(parallel=True, cache=True, fastmath=True)\n"
+        "@njit(parallel=True, cache=True, fastmath={" + ", ".join(repr(f) for f in FASTMATH) + "})\n"
     )
     return header + "".join(body), extra, consts
 

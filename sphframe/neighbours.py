@@ -74,14 +74,15 @@ def _counting_sort(cell, counts, cell_start, order):
 def permute(arrays, order, buf):
     """arrays[j][k] <- arrays[j][order[k]] in place, for every array of the tuple ``arrays``,
     through the row buf[j]. The threads share out whole arrays (one parallel launch per call: a launch
-    per array cost 14 us each on a 1 400-particle scene, more than the copy itself)."""
+    per array cost 14 us each on a 1 400-particle scene, more than the copy itself). The gather index
+    is unsigned, so numba does not test it for a negative wrap-around (0.85x on 20 arrays of 11 500)."""
     n = order.shape[0]
     for jj in prange(len(arrays)):
         j = np.int64(jj)  # prange counts in uint64; a tuple index is signed
         a = arrays[j]
         row = buf[j]
         for k in range(n):
-            row[k] = a[order[k]]
+            row[k] = a[np.uint64(order[k])]
         for k in range(n):
             a[k] = row[k]
 
