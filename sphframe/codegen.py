@@ -104,7 +104,7 @@ PERIOD_CONSTANT = "period_x"
 # the neighbour loop head (non-periodic): 2 CELL_REACH + 1 rows of 2 CELL_REACH + 1 contiguous cells.
 # Neighbour indices j are unsigned: numba wraps a negative index around (a compare and a select at
 # every array access), which an unsigned one skips (case 1 at t = 1 s, one thread, the same numbers:
-# KGC matrix pass 0.82x, force pass over the list 0.73x)
+# KGC matrix pass 0.79x, force pass over the list 0.46-0.68x)
 CELL_LOOP = """\
 cxi = int((xi - xmin) * cell_inv)
 cyi = int((yi - ymin) * cell_inv)
