@@ -159,7 +159,9 @@ for cy in range(max(cyi - 1, 0), min(cyi + 2, ncy)):
 # the optimiser reorder sums and products by the shape of the surrounding code, so that two passes
 # doing the same arithmetic (the KGC matrix pass with and without recording the neighbour list) round
 # differently; with fused multiply-adds alone they agree bit for bit (tests/test_neighbour_list.py).
-FASTMATH = ("contract", "ninf", "nnan", "nsz")  # written as a set literal in this order: the source stays the same
+# A tuple, written into the source as a set literal in this fixed order: a Python set's order changes
+# from process to process, and with it the source and its cache hash.
+FASTMATH = ("contract", "ninf", "nnan", "nsz")
 
 NEIGHBOUR_LIST = ("nbr_list", "nbr_count", "nbr_fac")
 NEIGHBOUR_MAX = "nbr_max"  # the list stride, an int in the loop
@@ -252,6 +254,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     if fluid_terms and block("init", fluid_terms, 12):
         body.append("        if is_fluid_i:\n" + block("init", fluid_terms, 12))
     if record_neighbours or use_neighbours:
+        # unsigned where the row is read; the recording pass adds its signed count to it, and numba
+        # would make an unsigned + signed sum a float
         base = f"i * {NEIGHBOUR_MAX}"
         body.append(f"        nb_base = {f'np.uint64({base})' if use_neighbours else base}\n")
         body.append("        nb_cnt = nbr_count[i]\n" if use_neighbours else "        nb_cnt = 0\n")
