@@ -41,15 +41,26 @@ def test_unknown_parameter_suggests_the_right_one(config) -> None:
         Simulation.build(config("+kernel.hfactor=1.2"))
 
 
-def test_swapping_a_scenes_excitation_names_the_scenes_leftover_keys(config) -> None:
-    """Case 1 sets excitation.theta0 and axis_y for its roll; swapping in a sway keeps them, and the
-    message says how to drop them. Dropped, the sway builds and keeps the scene's period."""
-    with pytest.raises(ConfigError, match=r"excitation.theta0 is not a parameter of excitation 'sway'; "
-                                          r"allowed: amplitude, omega, period, ramp_time; if a scene or preset sets "
-                                          r"it for another excitation, remove it with ~excitation.theta0"):
-        Simulation.build(config("scene=case1", "excitation=sway"))
-    sim = Simulation.build(config("scene=case1", "excitation=sway", "~excitation.theta0", "~excitation.axis_y"))
-    assert sim.plugins["excitation"].name == "sway" and sim.plugins["excitation"].p["period"] == 1.517
+def test_swapping_a_scenes_excitation_keeps_its_period(config) -> None:
+    """The sloshing scenes set only their roll's period, a key every periodic excitation has: a sway or a
+    heave swaps in with the case's period and its own amplitude, nothing to remove."""
+    for scene, period in (("case1", 1.517), ("case2", 1.112)):
+        for name in ("sway", "heave"):
+            exc = Simulation.build(config(f"scene={scene}", f"excitation={name}")).plugins["excitation"]
+            assert exc.name == name and exc.p["period"] == period and exc.p["amplitude"] == 0.01
+
+
+def test_a_scenes_key_of_another_plugin_says_how_to_drop_it(config, tmp_path) -> None:
+    """A key the scene sets that the swapped-in plugin lacks (case 2's period, for a measured table of
+    motion) stops with what is allowed and how to drop the key; dropped, the table builds."""
+    motion = tmp_path / "motion.csv"
+    motion.write_text("time_s,angle_rad\n0.0,0.0\n1.0,0.05\n")
+    table = ("scene=case2", "excitation=table", f"excitation.file={motion}")
+    with pytest.raises(ConfigError, match=r"excitation.period is not a parameter of excitation 'table'; "
+                                          r"allowed: .*; if a scene or preset sets it for another excitation, "
+                                          r"remove it with ~excitation.period"):
+        Simulation.build(config(*table))
+    assert Simulation.build(config(*table, "~excitation.period")).plugins["excitation"].name == "table"
 
 
 def test_fill_ratio_above_one_is_rejected(config) -> None:

@@ -1,3 +1,5 @@
+# defaults: the roll of Liu, Zhou & Shao 2014 (REFERENCE.md section 1), theta0 = 0.1 rad about an axis
+# 194 mm above the bottom on the centre line, at case 1's period
 name: roll
 theta0: 0.1       # rad
 period: 1.517     # s

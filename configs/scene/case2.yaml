@@ -7,10 +7,11 @@ defaults:
   - override /geometry: prismatic_tank
   - override /excitation: roll
 
+# the roll's amplitude (0.1 rad) and axis (194 mm above the bottom) are excitation/roll.yaml's defaults,
+# the paper's; the scene sets only the period, a key every periodic excitation has, so that
+# excitation=sway or heave swaps in with the case's period and nothing to remove
 excitation:
-  theta0: 0.1
   period: 1.112
-  axis_y: 0.194
 
 scene:
   name: case2
