@@ -72,8 +72,10 @@ class KernelGradientCorrection(Correction):
     none at a wall, with ``continuity`` = false (plain continuity, conservative momentum), which keeps
     water at rest as quiet (dx = 10 mm, 5 s: 0.0008 m/s against 0.0006 m/s). Corrected only in the
     fluid-fluid pairs (plain with the dummy particles) it still formed 58 by 2.5 s, at the walls.
-    The default stays true: the setting the project's improved results were measured with, and the
-    energy-consistent pair of Bonet & Lok (README, Stability suite).
+    The default stays true. With the plain equation the paper's baffle damps case 1 less and far less
+    reproducibly (session 19, dx = 5 mm: swing ratio with the baffle against without 0.53-0.78 over
+    three time steps and dx = 4.5 mm, against 0.45-0.48 corrected; README, Stability suite), and the
+    corrected one is the energy-consistent pair of Bonet & Lok.
     """
 
     name = "kgc"

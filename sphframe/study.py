@@ -24,7 +24,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import xarray as xr
@@ -222,6 +222,21 @@ def markdown(ds: xr.Dataset) -> str:
     return "".join(out)
 
 
+def _plain_log_labels(axis: Any) -> None:
+    """Label a log axis in plain numbers (0.2, 5, 30): the decades and, between them, the 2s, 3s and 5s. An
+    axis spanning less than a decade otherwise labels every minor tick in 10^x form, and they overlap."""
+    from matplotlib.ticker import FuncFormatter
+
+    def label(value: float, _pos: int) -> str:
+        if value <= 0:
+            return ""
+        mantissa = value / 10.0 ** math.floor(math.log10(value) + 1e-9)
+        return f"{value:g}" if min(abs(mantissa - k) for k in (1.0, 2.0, 3.0, 5.0)) < 1e-6 else ""
+
+    axis.set_major_formatter(FuncFormatter(label))
+    axis.set_minor_formatter(FuncFormatter(label))
+
+
 def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -> None:
     """Error against stepping wall time per scene, one line per variant through its resolutions."""
     try:
@@ -246,6 +261,8 @@ def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -
                 continue
             ax.loglog(v.wall_seconds.values[ok], v.error.values[ok], marker="o", label=str(variant),
                       ls="--" if "wendland" in str(variant) else "-")
+        for axis in (ax.xaxis, ax.yaxis):
+            _plain_log_labels(axis)
         ax.set_xlabel("wall time of the stepping (s)")
         ax.set_ylabel(f"error_{s.headline.values}")
         ax.set_title(str(scene))

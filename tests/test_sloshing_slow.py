@@ -78,42 +78,54 @@ def baffle_swing_ratio(plain: xr.Dataset, baffle: xr.Dataset) -> float:
     return gauge_swing(baffle) / gauge_swing(plain)
 
 
+# the time steps of the continuity runs: the preset's CFL number and 5 % either side of it
+CONTINUITY_CFLS = (0.19, 0.2, 0.21)
+
+
 @pytest.fixture(scope="module")
 def continuity_runs(tmp_path_factory):
     """Case 1 with and without the baffle at dx = 5 mm, improved, with the corrected (the preset) and
-    the plain continuity equation (about 8 min each on one thread of session 14's machine)."""
+    the plain continuity equation, each at three time steps: ``integrator.cfl`` = 0.19, 0.2 (the
+    preset's) and 0.21. Twelve runs, about 3.5 min each on two threads in session 19."""
     from conftest import run_scene
 
     settings = {"corrected": [], "plain": ["correction.kgc.continuity=false"]}
-    return {(scene, name): run_scene(tmp_path_factory.mktemp(f"{scene}_{name}"), f"scene={scene}",
-                                     "method=improved", "run.dx=0.005", *extra)[1]
-            for scene in ("case1", "case1_baffle") for name, extra in settings.items()}
+    return {(scene, name, cfl): run_scene(tmp_path_factory.mktemp(f"{scene}_{name}_cfl{cfl}"), f"scene={scene}",
+                                          "method=improved", "run.dx=0.005", f"integrator.cfl={cfl}", *extra)[1]
+            for scene in ("case1", "case1_baffle") for name, extra in settings.items() for cfl in CONTINUITY_CFLS}
 
 
-def continuity_ratios(continuity_runs) -> dict[str, float]:
-    return {name: baffle_swing_ratio(continuity_runs["case1", name], continuity_runs["case1_baffle", name])
-            for name in ("corrected", "plain")}
+def continuity_ratios(continuity_runs, name: str) -> list[float]:
+    """The baffle's swing ratio with the continuity equation ``name``, one per time step."""
+    return [baffle_swing_ratio(continuity_runs["case1", name, cfl], continuity_runs["case1_baffle", name, cfl])
+            for cfl in CONTINUITY_CFLS]
 
 
 def test_the_baffle_damps_the_sloshing_with_the_preset_at_5_mm(continuity_runs) -> None:
     """Liu, Zhou & Shao 2014, section 4: with the baffle the sloshing is strongly damped; at dx = 5 mm with
-    the preset (KGC-corrected continuity) the swing ratio is below 0.6 as at full resolution. Measured:
-    0.48 in sessions 14-15 (0.090 against 0.187 m), 0.478 in session 18 (0.0898 against 0.1878 m, after
-    session 17's rounding-level change and with the kernel gauges)."""
-    assert continuity_ratios(continuity_runs)["corrected"] < 0.6
+    the preset (KGC-corrected continuity) the swing ratio is below 0.6 as at full resolution, at each of
+    the three time steps. Measured in session 19: 0.466 / 0.478 / 0.453 at cfl = 0.19 / 0.2 / 0.21
+    (0.478: 0.0898 against 0.1878 m; 0.48 in sessions 14-15), and 0.481 at dx = 4.5 mm."""
+    assert max(continuity_ratios(continuity_runs, "corrected")) < 0.6
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="session 18: with the plain continuity equation the baffle's swing ratio is 0.53 (0.1008 "
-                   "against 0.191 m), not 0.71 as in sessions 14-15: a rounding-level change moved it")
+def test_the_preset_s_baffle_damping_does_not_hang_on_the_time_step(continuity_runs) -> None:
+    """A 5 % change of the time step is a rounding-level perturbation of these impact-driven runs (the
+    probe histories after 0.5 s move by about half their standard deviation, README, Stability suite).
+    The baffle's swing ratio with the corrected equation moves less than half as much over the three
+    steps as the plain equation's. Measured in session 19: corrected 0.453-0.478 (range 0.025), plain
+    0.528-0.714 (range 0.186); without the baffle both swing 0.188-0.191 m."""
+    spread = lambda r: max(r) - min(r)
+    assert spread(continuity_ratios(continuity_runs, "corrected")) < 0.5 * spread(continuity_ratios(continuity_runs, "plain"))
+
+
 def test_the_baffle_damps_less_with_the_plain_continuity_equation(continuity_runs) -> None:
-    """Why the improved preset kept the KGC-corrected continuity equation although the plain one keeps
-    the particles from pairing at the walls (tests/test_stability.py): in sessions 14-15 the baffle
-    damped the sloshing much less with the plain one (swing ratio 0.71, 0.135 against 0.191 m, against
-    0.48 corrected). That finding does not survive session 17's rounding-level change (Speed): the plain
-    baffle run now swings 0.1008 m, ratio 0.53 (0.0997 / 0.1017 m from the frames by the kernel / the
-    highest-particle gauge, so not the gauge), while the corrected ratio stayed at 0.478. Session 14
-    had seen the plain run's sensitivity: a 5 % smaller time step moved its baffle swing by 0.012 m
-    (0.004 m corrected). Kept as a strict expected failure: the two equations damp alike within this
-    run-to-run spread, and the test reports the day the plain ratio is above 0.6 again."""
-    assert continuity_ratios(continuity_runs)["plain"] > 0.6
+    """Why the improved preset keeps the KGC-corrected continuity equation although the plain one keeps
+    the particles from pairing at the walls (tests/test_stability.py): over the three time steps the
+    baffle damps the sloshing less with the plain one, on average, than with the corrected one at any
+    step. Measured in session 19: plain 0.651 / 0.528 / 0.714 at cfl = 0.19 / 0.2 / 0.21 (mean 0.631),
+    corrected at most 0.478. One run per equation does not decide it: session 14-15 measured plain 0.71,
+    session 18, after session 17's rounding-level change, 0.53 (this module asserted plain > 0.6 on that
+    one run, and session 18 made it an expected failure)."""
+    plain = continuity_ratios(continuity_runs, "plain")
+    assert sum(plain) / len(plain) > max(continuity_ratios(continuity_runs, "corrected"))

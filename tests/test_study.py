@@ -74,3 +74,19 @@ def test_improved_converges_at_least_as_fast_on_the_smooth_viscous_case(tmp_path
     assert float(order.sel(variant="improved")) >= float(order.sel(variant="traditional")) - 1e-3
     assert float(order.sel(variant="traditional")) > 0.9
     assert (ds.error.sel(scene="poiseuille").values < 0.1).all()
+
+
+def test_pareto_axes_are_labelled_in_plain_numbers_at_1_2_3_5() -> None:
+    """The Pareto figure's log axes: plain numbers at the decades and their 2s, 3s and 5s, nothing at the
+    other minor ticks (which, in 10^x form on a sub-decade axis, overlapped in session 18's figure)."""
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    study._plain_log_labels(ax.xaxis)
+    label = ax.xaxis.get_minor_formatter()
+    assert [label(v, 0) for v in (0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 20.0, 30.0, 60.0)] == \
+        ["0.1", "0.2", "0.3", "", "0.5", "", "1", "20", "30", ""]
+    assert ax.xaxis.get_major_formatter()(100.0, 0) == "100"
+    plt.close(fig)
