@@ -233,8 +233,9 @@ def _plain_log_labels(axis: Any) -> None:
         mantissa = value / 10.0 ** math.floor(math.log10(value) + 1e-9)
         return f"{value:g}" if min(abs(mantissa - k) for k in (1.0, 2.0, 3.0, 5.0)) < 1e-6 else ""
 
-    axis.set_major_formatter(FuncFormatter(label))
-    axis.set_minor_formatter(FuncFormatter(label))
+    plain = FuncFormatter(label)
+    axis.set_major_formatter(plain)
+    axis.set_minor_formatter(plain)
 
 
 def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -> None:

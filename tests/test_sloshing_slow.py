@@ -110,8 +110,9 @@ def test_the_baffle_damps_the_sloshing_with_the_preset_at_5_mm(continuity_runs) 
 
 
 def test_the_preset_s_baffle_damping_does_not_hang_on_the_time_step(continuity_runs) -> None:
-    """A 5 % change of the time step is a rounding-level perturbation of these impact-driven runs (the
-    probe histories after 0.5 s move by about half their standard deviation, README, Stability suite).
+    """A 5 % change of the time step moves these impact-driven runs about as much as a rounding-level
+    change does (the probe histories after 0.5 s by about half their standard deviation; README,
+    Stability suite and Speed).
     The baffle's swing ratio with the corrected equation moves less than half as much over the three
     steps as the plain equation's. Measured in session 19: corrected 0.453-0.478 (range 0.025), plain
     0.528-0.714 (range 0.186); without the baffle both swing 0.188-0.191 m."""
