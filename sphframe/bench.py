@@ -16,6 +16,7 @@ from typing import Any
 import numba
 
 from sphframe.cli import compose_config
+from sphframe.provenance import machine
 
 DAM = ["scene=dam_break", "run.dx=0.01"]  # Martin & Moyce column a = 1 m: 100 x 200 = 20 000 fluid particles
 TRAD = ["method=traditional"]
@@ -67,6 +68,7 @@ def bench_case(name: str, overrides: list[str], steps: int, keep_probes: bool = 
         "seconds": seconds,
         "particle_steps_per_s": cost["particle_steps_per_s"],
         "threads": numba.get_num_threads(),
+        **machine(),
         "compile_and_setup_s": build_s + cost["compile_seconds"],
         "stage_fraction": {k: v / seconds for k, v in cost["stage_seconds"].items() if k != "output"},
     }
@@ -174,6 +176,8 @@ def scaling(steps: int, threads: int) -> list[dict[str, Any]]:
 
 
 def print_table(rows: list[dict[str, Any]]) -> None:
+    m = machine()
+    print(f"machine: {m['cpu']}, {m['cores']} cores")
     print(f"{'case':<24} {'particles':>10} {'(fluid+wall)':>16} {'steps':>6} {'seconds':>8} "
           f"{'Mpart-steps/s':>14} {'threads':>7} {'compile+setup s':>16}")
     for r in rows:

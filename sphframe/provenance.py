@@ -1,6 +1,7 @@
-"""Package versions and git revision, stored in every output file."""
+"""Package versions, git revision and the machine, stored in every output file."""
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 from importlib import metadata
@@ -33,8 +34,30 @@ def git_revision() -> str:
         return "unknown (git not available)"
 
 
-def attrs() -> dict[str, str]:
-    """Global attributes: one ``version_<pkg>`` per package plus ``git_revision``."""
-    out = {f"version_{k.replace('-', '_')}": v for k, v in versions().items()}
+def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
+    """The processor's model name: the first ``model name`` line of ``cpuinfo`` (Linux), else
+    :func:`platform.processor`, else ``"unknown"``. Costs in seconds are this machine's: the name says
+    which one (the same code ran 2-3x slower from one sandbox session to the next)."""
+    try:
+        with open(cpuinfo) as fh:
+            for line in fh:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and value.strip():
+                    return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def machine() -> dict[str, str | int]:
+    """``cpu`` (model name) and ``cores`` (logical CPUs the OS reports) of this machine."""
+    return {"cpu": cpu_model(), "cores": os.cpu_count() or 0}
+
+
+def attrs() -> dict[str, str | int]:
+    """Global attributes: one ``version_<pkg>`` per package, ``git_revision``, ``machine_cpu`` and
+    ``machine_cores``."""
+    out: dict[str, str | int] = {f"version_{k.replace('-', '_')}": v for k, v in versions().items()}
     out["git_revision"] = git_revision()
+    out.update({f"machine_{k}": v for k, v in machine().items()})
     return out

@@ -29,6 +29,8 @@ from typing import Any, Callable
 import numpy as np
 import xarray as xr
 
+from sphframe.provenance import machine
+
 VARIANTS: dict[str, list[str]] = {
     "traditional": ["method=traditional"],
     "+shepard": ["method=traditional", "correction=[shepard]"],
@@ -123,6 +125,7 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
                     failures[(scene.name, variant, dx)] = why
     ds = collect(out, chosen, variants, quick)
     ds.attrs["study_seconds"] = time.perf_counter() - t0
+    ds.attrs.update({f"machine_{k}": v for k, v in machine().items()})
     ds.to_netcdf(os.path.join(out, "study.nc"))
     with open(os.path.join(out, "study.md"), "w") as fh:
         fh.write(markdown(ds))
@@ -198,6 +201,8 @@ def convergence_order(dx: np.ndarray, err: np.ndarray) -> float:
 def markdown(ds: xr.Dataset) -> str:
     """One table per scene: error, stepping wall time (s) and M particle-steps/s per variant and dx."""
     out = ["# Accuracy against cost\n"]
+    if "machine_cpu" in ds.attrs:
+        out.append(f"\nWall times measured on {ds.attrs['machine_cpu']}, {ds.attrs['machine_cores']} cores.\n")
     for scene in ds.scene.values:
         s = ds.sel(scene=scene)
         levels = [int(k) for k in s.level.values if np.isfinite(s.dx.sel(level=k))]

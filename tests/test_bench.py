@@ -7,6 +7,7 @@ are bit for bit what one call of each pass gives."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sphframe.bench import BENCH_CASES, time_passes, warmed_simulation
 
@@ -27,3 +28,23 @@ def test_timed_passes_repeat_the_same_work() -> None:
         assert np.array_equal(sim.state.fields[k], v), k
     for k, v in listed.items():
         assert np.array_equal(sim.neighbour_list.arrays[k], v), k
+
+
+def test_json_rows_carry_the_issue_keys_and_the_machine(capsys) -> None:
+    """``sphframe-bench --json``: one object per line with the core issue's keys (case, particles, steps,
+    seconds, particle_steps_per_s, threads) and the machine the seconds were measured on; particle-steps
+    per second is (fluid + wall) x steps / seconds."""
+    import json
+    import os
+
+    from sphframe.bench import main
+
+    main(["--json", "--cases", "still_tank", "--steps", "5"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert len(rows) == 1
+    row = rows[0]
+    for key in ("case", "particles", "steps", "seconds", "particle_steps_per_s", "threads", "cpu", "cores"):
+        assert key in row, key
+    assert row["case"] == "still_tank" and row["steps"] == 5 and row["cores"] == os.cpu_count()
+    assert row["particles"] == row["fluid"] + row["wall"]
+    assert row["particle_steps_per_s"] == pytest.approx(row["particles"] * row["steps"] / row["seconds"], rel=1e-9)

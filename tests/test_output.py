@@ -1,6 +1,7 @@
 """sim.nc: streamed, self-describing, reproducible (DESIGN.md, "State and output")."""
 from __future__ import annotations
 
+import os
 import tracemalloc
 
 import numpy as np
@@ -29,8 +30,9 @@ def test_sim_nc_layout_units_and_provenance(config, quiet_run) -> None:
     assert list(ds.probe.values) == ["bottom_centre"]
     assert ds.sizes["time"] == 6 and ds.sizes["probe_time"] >= 10
     assert yaml.safe_load(ds.attrs["config"]) == cfg | {"run": dict(cfg["run"], progress=False)}
-    for key in ("version_numpy", "version_numba", "version_xarray", "version_netCDF4", "git_revision"):
+    for key in ("version_numpy", "version_numba", "version_xarray", "version_netCDF4", "git_revision", "machine_cpu"):
         assert ds.attrs[key]
+    assert ds.attrs["machine_cores"] == os.cpu_count()  # the costs below are this machine's
     assert set(ds.stage.values) >= {"neighbour_search", "eos", "forces", "integrate"}
     assert (ds.stage_seconds.values >= 0).all()
     assert ds.attrs["cost_steps"] > 0 and ds.attrs["cost_particle_steps_per_s"] > 0
@@ -157,3 +159,15 @@ def test_each_frame_is_on_disk_when_written(tmp_path) -> None:
     assert ds.sizes["time"] == 3
     ds.close()
     w.close()
+
+
+def test_cpu_model_is_read_from_cpuinfo_and_falls_back(tmp_path) -> None:
+    """The machine a run's costs belong to: the first 'model name' of /proc/cpuinfo; without that file,
+    platform.processor() or 'unknown' (never an error)."""
+    from sphframe.provenance import cpu_model
+
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Example CPU @ 2.00GHz\n"
+                    "processor\t: 1\nmodel name\t: Example CPU @ 2.00GHz\n")
+    assert cpu_model(str(info)) == "Example CPU @ 2.00GHz"
+    assert cpu_model(str(tmp_path / "missing"))

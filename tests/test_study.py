@@ -27,6 +27,7 @@ def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
     stored = xr.open_dataset(out / "study.nc")
     np.testing.assert_array_equal(stored.error.values, ds.error.values)
     table = (out / "study.md").read_text()
+    assert f"Wall times measured on {stored.attrs['machine_cpu']}, {stored.attrs['machine_cores']} cores." in table
     for variant in study.VARIANTS:
         assert f"| {variant} |" in table
 
