@@ -104,6 +104,7 @@ class Hydrostatic(Validation):
 
 MARTIN_MOYCE = ("martin_moyce1952_surge_n2_2_a2.25in_pysph.csv", "martin_moyce1952_surge_n2_2_a1.125in_pysph.csv",
                 "martin_moyce1952_surge_n2_2_lethe.csv")
+KOSHIZUKA_OKA = "koshizuka_oka1996_surge_exp_pysph.csv"  # the same a x 2a column, another experiment
 
 
 def surge_front(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:

@@ -7,6 +7,8 @@ Figures, one function each:
 * :func:`probes_figure` -- pressure time history of every wall probe;
 * :func:`velocity_figure` -- velocity vectors with a shared arrow scale;
 * :func:`compare_figure` -- one probe's history from two runs on one axis;
+* :func:`surge_figure` -- a dam break's surge front against Martin & Moyce (1952), Koshizuka & Oka
+  (1996) and Ritter's inviscid bound, with its relative error against each experiment;
 * :func:`write_animation` -- every frame as ``animation.gif``;
 * :func:`resonance_figure` -- a sweep's peak and RMS pressure per probe over fill ratio and period,
   with the linear first-mode period drawn over it (``sphframe-plot sweep DIR``);
@@ -451,6 +453,78 @@ def compare_figure(runs: Sequence[xr.Dataset], probes: Sequence[str], labels: Se
     return fig
 
 
+SURGE_WINDOW = (0.8, 2.5)  # the T range the dam-break validation and tests compare (plugins/validations.py)
+SURGE_BOUND = 0.10  # the core issue's bound on the front's relative error
+
+
+def dam_break_column(ds: xr.Dataset) -> tuple[float, float] | None:
+    """(a, g): the water column's width ``scene.column_width`` (m) and gravity (m/s^2) of a dam-break
+    run, read from its stored config; None for a run without a column."""
+    import yaml
+
+    try:
+        cfg = yaml.safe_load(str(ds.attrs.get("config", ""))) or {}
+    except yaml.YAMLError:
+        return None
+    scene = cfg.get("scene") if isinstance(cfg, dict) else None
+    a = float((scene or {}).get("column_width") or 0.0)
+    if not a > 0:
+        return None
+    return a, float(ds.attrs.get("derived_gravity", (scene or {}).get("gravity", 9.81)))
+
+
+def surge_references() -> list[tuple[str, np.ndarray]]:
+    """(label, (T, Z) table) of the experiments of the a x 2a column (plugins/data, cited in its README)."""
+    from plugins.validations import KOSHIZUKA_OKA, MARTIN_MOYCE, reference_table
+
+    labels = ("Martin & Moyce 1952, a = 2.25 in", "Martin & Moyce 1952, a = 1.125 in",
+              "Martin & Moyce 1952, second digitisation", "Koshizuka & Oka 1996")
+    return [(label, reference_table(name)) for label, name in zip(labels, MARTIN_MOYCE + (KOSHIZUKA_OKA,))]
+
+
+def surge_figure(ds: xr.Dataset, a: float, g: float) -> "Figure":
+    """Left: the surge front Z = x/a (the fluid particle furthest from the left wall) against
+    T = t sqrt(2g/a), with the experiments and Ritter's dry-bed shallow-water front Z = 1 + 2T (1892),
+    the inviscid upper bound. Right: the relative error (Z(T_ref) - Z_ref) / Z_ref at each experiment's
+    points in 0.8 <= T <= 2.5, with the core issue's +-10 %."""
+    from matplotlib.figure import Figure
+
+    from plugins.validations import surge_front
+
+    t, front = surge_front(ds)
+    T, Z = np.asarray(t, float) * math.sqrt(2.0 * g / a), np.asarray(front, float) / a
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    ax, ax_err = fig.subplots(1, 2)
+    ax.plot(T, Z, color="k", lw=1.6, label="computed", zorder=3)
+    ax.plot(T, 1.0 + 2.0 * T, color="0.5", ls="--", lw=1.0, label="Ritter 1892: Z = 1 + 2T")
+    lo, hi = SURGE_WINDOW
+    ax_err.axhspan(-100 * SURGE_BOUND, 100 * SURGE_BOUND, color="C2", alpha=0.12, label="+-10 % (core issue)")
+    ax_err.axhline(0.0, color="0.5", lw=0.8)
+    for k, (label, ref) in enumerate(surge_references()):
+        marker = "s" if label.startswith("Koshizuka") else "o"
+        shown = ref[ref[:, 0] <= T[-1]]
+        ax.plot(shown[:, 0], shown[:, 1], ls="none", marker=marker, ms=4, color=f"C{k}", label=label)
+        inside = shown[(shown[:, 0] >= lo) & (shown[:, 0] <= hi)]
+        err = (np.interp(inside[:, 0], T, Z) - inside[:, 1]) / inside[:, 1]
+        ax_err.plot(inside[:, 0], 100 * err, marker=marker, ms=4, lw=0.8, color=f"C{k}", label=label)
+    ax.axvspan(lo, hi, color="0.5", alpha=0.08)
+    ax.set_xlim(0.0, T[-1])
+    ax.set_ylim(bottom=min(1.0, float(Z.min())) - 0.05, top=float(Z.max()) + 0.3)
+    ax.set_xlabel("T = t sqrt(2g/a)")
+    ax.set_ylabel("Z = x/a")
+    dx = float(ds.attrs.get("derived_dx", math.nan))
+    ax.set_title(f"dam-break surge front, dx = a/{a / dx:.3g}" if dx > 0 else "dam-break surge front", loc="left")
+    ax.legend(fontsize="small")
+    ax.grid(alpha=0.3)
+    ax_err.set_xlim(lo - 0.05, hi + 0.05)
+    ax_err.set_xlabel("T = t sqrt(2g/a)")
+    ax_err.set_ylabel("computed - experiment (% of experiment)")
+    ax_err.set_title("relative error of the front", loc="left")
+    ax_err.legend(fontsize="small")
+    ax_err.grid(alpha=0.3)
+    return fig
+
+
 def write_animation(ds: xr.Dataset, path: str, fps: int = 10, dpi: int = 80) -> str:
     """Every frame as a GIF (PillowWriter): fluid particles coloured by pressure, tank outline at its pose."""
     from matplotlib.animation import PillowWriter
@@ -676,6 +750,9 @@ def run_figures(args: argparse.Namespace) -> list[str]:
         else:
             written.append(_save(fig, os.path.join(out, "probes.png")))
         written.append(_save(velocity_figure(ds, vel_frames), os.path.join(out, "velocity.png")))
+        column = dam_break_column(ds)
+        if column is not None:
+            written.append(_save(surge_figure(ds, *column), os.path.join(out, "surge.png")))
         if args.animate:
             written.append(write_animation(ds, os.path.join(out, "animation.gif"), fps=args.fps))
             print(written[-1])

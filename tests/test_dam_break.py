@@ -16,21 +16,20 @@ computed curve by one time offset, the same for all three digitisations (dT = 0.
 water's viscosity and no-slip walls (viscosity=laminar_artificial) the lead moves by at most 1 %, so
 viscosity does not explain it either.
 
-Koshizuka & Oka 1996 (Nucl. Sci. Eng. 123:421, tests/data) measured the same column at another scale:
-the computed front leads it by 7-14 %, and the two experiments differ from each other by up to 8 %
+Koshizuka & Oka 1996 (Nucl. Sci. Eng. 123:421, plugins/data) measured the same column at another scale:
+the computed front leads it by 7-15 %, and the two experiments differ from each other by up to 8 %
 over 0.8 <= T <= 2.5, close to the issue's 10 %.
 """
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from conftest import REFERENCE_DATA
 
-KOSHIZUKA_OKA = Path(__file__).parent / "data" / "koshizuka_oka1996_surge_exp_pysph.csv"  # tests/data/README.md
+KOSHIZUKA_OKA = REFERENCE_DATA / "koshizuka_oka1996_surge_exp_pysph.csv"  # plugins/data/README.md
 
 A = 1.0
 G = 9.81
@@ -73,9 +72,10 @@ def test_surge_front_follows_martin_moyce_within_20_percent(surge, name: str) ->
 
 def test_surge_front_follows_koshizuka_oka_within_20_percent(surge) -> None:
     """A second experiment of the same column, Koshizuka & Oka 1996, Nucl. Sci. Eng. 123:421 (L x 2L,
-    Z = x/L, T = t sqrt(2g/L); tests/data), against the same 20 %. Measured (dx = a/40, session 15):
+    Z = x/L, T = t sqrt(2g/L); plugins/data), against the same 20 %. Measured (dx = a/40, session 15):
     7-14 % ahead at its four points in 0.8 <= T <= 2.5 (+9 % at T = 1.15, +7 % at 1.54, +11 % at 1.94,
-    +14 % at 2.32), the lead growing with T, unlike the constant delay against Martin & Moyce. For
+    +14 % at 2.32); session 20, after the rounding-level changes of sessions 16-17, 7-15 % (+8.5, +7.4,
+    +12.0, +15.3 %), the lead growing with T, unlike the constant delay against Martin & Moyce. For
     scale, the two experiments differ from each other by up to 8 % over that range: Koshizuka & Oka's
     front is 5-8 % ahead of Martin & Moyce's for T < 1.5 and up to 7 % behind at T = 2.5 (all three
     digitisations)."""
@@ -104,7 +104,7 @@ def best_offset(surge, name: str) -> tuple[float, float]:
 def test_surge_lead_is_one_time_offset_for_every_digitisation(surge) -> None:
     """If the lead is the experiment's late time origin (gate release), one offset removes it from all
     three digitisations and leaves the front speed: within 5 % (digitisation scatter is a few per cent,
-    tests/data/README.md), offsets agreeing within 0.05. A front-speed error would leave a growing
+    plugins/data/README.md), offsets agreeing within 0.05. A front-speed error would leave a growing
     residual that no offset removes."""
     fits = [best_offset(surge, name) for name in DATASETS]
     offsets = [dt for dt, _ in fits]

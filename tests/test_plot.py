@@ -370,3 +370,74 @@ def test_file_from_the_solver_writer(tmp_path):
     np.testing.assert_allclose(fig.axes[1].lines[0].get_ydata(), [0.0, 2.0, 4.0])
     assert plot.main([str(tmp_path), "--out", str(tmp_path / "f")]) == 0
     _assert_png(tmp_path / "f" / "surface.png")
+
+
+# ---------------------------------------------------------------- dam-break surge front
+
+SURGE_A = 0.5  # column width a (m)
+
+
+def _dam_break_dataset() -> xr.Dataset:
+    """A dam break whose fluid spreads from the wall to a front at Z = 1 + 1.2 T (T = t sqrt(2g/a)),
+    beside wall particles up to 4a (which the front must ignore)."""
+    g = 9.81
+    T = np.linspace(0.0, 2.6, 27)
+    t = T / math.sqrt(2 * g / SURGE_A)
+    front = SURGE_A * (1.0 + 1.2 * T)
+    n_fluid, n_wall = 40, 30
+    x = np.zeros((T.size, n_fluid + n_wall), np.float32)
+    for k in range(T.size):
+        x[k, :n_fluid] = np.linspace(0.0, front[k], n_fluid)
+        x[k, n_fluid:] = np.linspace(0.0, 4 * SURGE_A, n_wall)
+    y = np.zeros_like(x)
+    kind = np.concatenate([np.zeros(n_fluid), np.ones(n_wall)]).astype(np.int8)
+    data = {name: (("time", "particle"), arr) for name, arr in dict(x=x, y=y, u=y, v=y, p=y, rho=y + 1000).items()}
+    data["kind"] = ("particle", kind)
+    config = f"scene:\n  name: dam_break\n  column_width: {SURGE_A}\n  gravity: {g}\n"
+    attrs = {"scene": "dam_break", "config": config, "derived_dx": SURGE_A / 40, "derived_gravity": g}
+    return xr.Dataset(data, coords={"time": t, "particle": np.arange(x.shape[1])}, attrs=attrs)
+
+
+def test_surge_figure_draws_the_front_and_its_error_against_each_experiment():
+    """surge.png's data: the computed front Z = max fluid x / a against T = t sqrt(2g/a); Ritter's
+    1 + 2T; and, per experiment (Martin & Moyce 1952, Phil. Trans. R. Soc. A 244:312, Fig. 3, three
+    digitisations; Koshizuka & Oka 1996, Nucl. Sci. Eng. 123:421; plugins/data), 100 (Z(T_ref) - Z_ref)
+    / Z_ref at its points in 0.8 <= T <= 2.5, recomputed here from the CSV files."""
+    from conftest import REFERENCE_DATA
+
+    ds = _dam_break_dataset()
+    assert plot.dam_break_column(ds) == (SURGE_A, 9.81)
+    fig = plot.surge_figure(ds, SURGE_A, 9.81)
+    ax, ax_err = fig.axes
+    lines = {line.get_label(): line for line in ax.lines}
+    T = np.linspace(0.0, 2.6, 27)
+    np.testing.assert_allclose(lines["computed"].get_xdata(), T, rtol=1e-12)
+    np.testing.assert_allclose(lines["computed"].get_ydata(), 1.0 + 1.2 * T, rtol=1e-6)  # float32 positions
+    np.testing.assert_allclose(lines["Ritter 1892: Z = 1 + 2T"].get_ydata(), 1.0 + 2.0 * T, rtol=1e-12)
+    files = {"Martin & Moyce 1952, a = 2.25 in": "martin_moyce1952_surge_n2_2_a2.25in_pysph.csv",
+             "Martin & Moyce 1952, a = 1.125 in": "martin_moyce1952_surge_n2_2_a1.125in_pysph.csv",
+             "Martin & Moyce 1952, second digitisation": "martin_moyce1952_surge_n2_2_lethe.csv",
+             "Koshizuka & Oka 1996": "koshizuka_oka1996_surge_exp_pysph.csv"}
+    errors = {line.get_label(): line for line in ax_err.lines if not line.get_label().startswith("_")}
+    assert sorted(errors) == sorted(files)
+    for label, name in files.items():
+        ref = np.loadtxt(REFERENCE_DATA / name, delimiter=",", skiprows=1)
+        ref = ref[(ref[:, 0] >= 0.8) & (ref[:, 0] <= 2.5)]
+        assert len(ref) >= 3, name
+        np.testing.assert_allclose(errors[label].get_xdata(), ref[:, 0])
+        expected = 100 * ((1.0 + 1.2 * ref[:, 0]) - ref[:, 1]) / ref[:, 1]
+        np.testing.assert_allclose(errors[label].get_ydata(), expected, rtol=1e-5, atol=1e-4)
+
+
+def test_surge_png_only_for_a_run_with_a_water_column(tmp_path, monkeypatch, run_dir):
+    """``sphframe-plot RUN`` adds surge.png when the run's config has scene.column_width > 0 (a dam
+    break), and not for a tank without a column (the synthetic sloshing run)."""
+    folder = tmp_path / "dam"
+    folder.mkdir()
+    _dam_break_dataset().to_netcdf(folder / "sim.nc")
+    drawn = _record_figures(monkeypatch)
+    assert plot.main([str(folder), "--out", str(tmp_path / "f")]) == 0
+    assert sorted(drawn) == ["surface.png", "surge.png", "velocity.png"]
+    _assert_png(tmp_path / "f" / "surge.png")
+    with plot.load(run_dir) as ds:
+        assert plot.dam_break_column(ds) is None
