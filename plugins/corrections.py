@@ -75,7 +75,10 @@ class KernelGradientCorrection(Correction):
     The default stays true. With the plain equation the paper's baffle damps case 1 less and far less
     reproducibly (session 19, dx = 5 mm: swing ratio with the baffle against without 0.53-0.78 over
     three time steps and dx = 4.5 mm, against 0.45-0.48 corrected; README, Stability suite), and the
-    corrected one is the energy-consistent pair of Bonet & Lok.
+    corrected one is the energy-consistent pair of Bonet & Lok. The pairs cost stability: in session 20
+    case 1 rolled to 0.3 rad (dx = 5 mm) lost a slow particle through the wall line in 3 of 4 runs (cfl
+    0.19 / 0.2 / 0.21, dx 4.5 mm) with the corrected equation, none of 4 with the plain one; the guard's
+    message then says so (:meth:`stability_hint`).
     """
 
     name = "kgc"
@@ -92,6 +95,16 @@ class KernelGradientCorrection(Correction):
 
     def setup(self) -> None:
         self.corrects_continuity = bool(self.p["continuity"])
+
+    def stability_hint(self, check: str) -> str:
+        """A particle through a wall or a plate, with the corrected continuity equation: the wall pairs
+        it forms (session 20, case 1 rolled to 0.3 rad, dx = 5 mm: 3 of 4 runs stopped so, all 4 with
+        the plain equation complete and stable)."""
+        if not self.corrects_continuity or check not in ("outside the tank", "inside a baffle"):
+            return ""
+        return ("the KGC-corrected continuity equation pairs fluid particles up at the walls in long violent "
+                "runs, and a pair can cross the wall; correction.kgc.continuity=false (plain continuity) kept "
+                "every long stability case inside (README, Stability suite)")
 
     def passes(self) -> list[CorrectionPass]:
         return [CorrectionPass("kgc_matrix", [kgc_matrix_term(self.p["det_min"])],

@@ -143,6 +143,11 @@ class Plugin:
             out[p.name] = p.check(value, f"{prefix}.{p.name}" if prefix else p.name)
         return out
 
+    def stability_hint(self, check: str) -> str:
+        """What this plugin, as configured, knows about a run the stability guard stopped on ``check``
+        (e.g. 'outside the tank'): a setting to try and where it was measured; '' when it knows nothing."""
+        return ""
+
     @classmethod
     def describe(cls) -> str:
         """One block of text: name, first docstring line and the parameter table."""

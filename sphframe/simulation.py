@@ -681,6 +681,10 @@ class Simulation:
                 record()
         return run
 
+    def selected_plugins(self) -> list[registry.Plugin]:
+        """Every plugin this run was built from: one per group, then the corrections in order."""
+        return list(self.plugins.values()) + list(self.corrections.values())
+
     def _guard_tripped(self, found: Any) -> None:
         """Find the stage that went wrong, put back the last good state, write it, stop."""
         from sphframe.guard import SimulationError

@@ -141,3 +141,38 @@ def test_a_swayed_tank_runs_past_half_a_particle_spacing(config, tmp_path) -> No
     ds = xr.open_dataset(tmp_path / "sim.nc")
     assert float(ds.tank_shift_x.max()) > 0.009
     assert_contained(ds, 1000.0)
+
+
+def _through_the_floor(sim) -> str:
+    """The guard's message for the first fluid particle moved below the tank bottom."""
+    f = sim.state.fields
+    sim.guard.save()
+    i = int(np.flatnonzero(f["kind"] == 0)[0])
+    f["y"][i] = -0.5 * sim.derived.dx
+    found = sim.guard.find()
+    assert found.check == "outside the tank"
+    return sim.guard.describe(found, "sim.nc")
+
+
+def test_a_particle_through_a_wall_names_the_setting_to_try(ready, config) -> None:
+    """With the KGC-corrected continuity equation (the improved preset), a particle through a wall gets
+    the KGC plugin's hint: the wall pairs that equation forms in long violent runs, and the plain equation
+    that kept every long stability case inside (tests/test_stability.py, session 20). With the plain
+    equation, or for another check (a NaN), the message carries no hint."""
+    msg = _through_the_floor(ready)
+    assert msg.endswith("Hint: the KGC-corrected continuity equation pairs fluid particles up at the walls in "
+                        "long violent runs, and a pair can cross the wall; correction.kgc.continuity=false "
+                        "(plain continuity) kept every long stability case inside (README, Stability suite)")
+    f = ready.state.fields
+    ready.guard.restore()  # the particle back in the tank
+    assert ready.guard.find() is None
+    j = int(np.flatnonzero(f["kind"] == 0)[1])
+    f["u"][j] = np.nan
+    found = ready.guard.find()
+    assert found.check == "not finite"
+    assert "Hint:" not in ready.guard.describe(found, "sim.nc")
+
+    plain = Simulation.build(config("scene=case1_baffle", "method=improved", "correction.kgc.continuity=false",
+                                    "run.dx=0.006", "run.output=false"))
+    plain.prepare()
+    assert "Hint:" not in _through_the_floor(plain)

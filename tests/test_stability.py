@@ -166,10 +166,18 @@ LONG = {
 
 
 LONG_FAILS = {
-    # Improved SPH passes all five. Before the approach contact term of the cdsbt wall (boundary.approach_gain,
-    # session 5) it failed two: case1_theta0.3 (a particle through the floor at 1.2-1.3 m/s, t = 1.1 s) and
-    # dam_break_overturning (a spray particle thrown into the roof corner at 10 m/s expanded to 0.70 rho0 at
-    # t = 0.96 s).
+    # Improved SPH passed all five in sessions 5-13. Before the approach contact term of the cdsbt wall
+    # (boundary.approach_gain, session 5) it failed two: case1_theta0.3 (a particle through the floor at
+    # 1.2-1.3 m/s, t = 1.1 s) and dam_break_overturning (a spray particle thrown into the roof corner at
+    # 10 m/s expanded to 0.70 rho0 at t = 0.96 s).
+    # Session 20, after the rounding-level changes of sessions 16-17: case1_theta0.3 fails again, among the
+    # wall pairs of the KGC-corrected continuity equation (131 pairs closer than 0.05 dx at 2.5 s, as in
+    # session 13): a slow fluid particle (0.3-0.4 m/s) crosses the wall line in 3 of 4 runs (dx = 5 mm:
+    # at t = 2.62 s into the corner of the right chamfer and side wall at cfl 0.2, the floor at 4.10 s at
+    # cfl 0.19, complete at 0.21; dx = 4.5 mm: the floor at 3.26 s). With the plain continuity equation
+    # (improved_plain_continuity below) the same case is stable (README, Stability suite).
+    ("case1_theta0.3", "improved"): "the corrected continuity equation pairs particles at the walls and one "
+                                    "crosses the wall line (session 20: t = 2.62 s, dx = 5 mm)",
     # findings for traditional SPH (dynamic boundary), measured in session 4 and again in session 10. In
     # session 4 case1_theta0.3 failed too (a spray particle thrown off at 4 m/s expanded to 0.70 rho0 at
     # t = 3.01 s); in session 10 it ran stable (lowest fluid density in the frames 0.88 rho0), so it is
@@ -180,7 +188,8 @@ LONG_FAILS = {
 
 # the long runs also take the improved method with the plain continuity equation, the setting that keeps
 # its particles from pairing up at the walls (test_plain_continuity_keeps_the_improved_method_from_pairing_at_the_walls);
-# measured in session 13, one run each: stable in all five cases
+# measured in session 13, one run each: stable in all five cases; again in session 20, and case1_theta0.3
+# also at cfl 0.19 and 0.21 and at dx = 4.5 mm, where the corrected equation failed in 3 of 4 runs
 LONG_METHODS = {method: [f"method={method}"] for method in METHODS}
 LONG_METHODS["improved_plain_continuity"] = ["method=improved", "correction.kgc.continuity=false"]
 
