@@ -112,6 +112,20 @@ def surge_front(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
     return ds.time.values, ds.x.values[:, fluid_mask(ds)].max(axis=1)
 
 
+def surge_curve(ds: xr.Dataset, a: float, g: float) -> tuple[np.ndarray, np.ndarray]:
+    """(T, Z) of a column of width ``a``: T = t sqrt(2g/a), Z = x_front / a, at every frame."""
+    t, front = surge_front(ds)
+    return t * math.sqrt(2 * g / a), front / a
+
+
+def surge_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, t_min: float,
+                 t_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """The points T_ref of the table ``ref`` (T, Z) in t_min <= T_ref <= min(t_max, T[-1]), and the
+    signed relative error (Z(T_ref) - Z_ref) / Z_ref of the run's curve (T, Z), interpolated, there."""
+    ref = ref[(ref[:, 0] >= t_min) & (ref[:, 0] <= min(t_max, T[-1]))]
+    return ref[:, 0], (np.interp(ref[:, 0], T, Z) - ref[:, 1]) / ref[:, 1]
+
+
 @register
 class SurgeFront(Validation):
     """Dam-break surge front against Martin & Moyce (1952), Phil. Trans. R. Soc. A 244:312, Fig. 3.
@@ -133,15 +147,9 @@ class SurgeFront(Validation):
         return "" if sim.scene["column_width"] > 0 else "no water column (scene.column_width = 0)"
 
     def evaluate(self, ds: xr.Dataset, sim: "Simulation") -> list[Metric]:
-        a, g = sim.scene["column_width"], sim.derived.gravity
-        t, front = surge_front(ds)
-        T, Z = t * math.sqrt(2 * g / a), front / a
-        rel = []
-        for name in MARTIN_MOYCE:
-            ref = reference_table(name)
-            ref = ref[(ref[:, 0] >= self.p["t_min"]) & (ref[:, 0] <= min(self.p["t_max"], T[-1]))]
-            rel.append(np.abs(np.interp(ref[:, 0], T, Z) - ref[:, 1]) / ref[:, 1])
-        rel = np.concatenate(rel)
+        T, Z = surge_curve(ds, sim.scene["column_width"], sim.derived.gravity)
+        rel = np.abs(np.concatenate([surge_errors(T, Z, reference_table(name), self.p["t_min"], self.p["t_max"])[1]
+                                     for name in MARTIN_MOYCE]))
         if rel.size == 0:
             return [Metric("surge_front", math.nan, "no reference point inside the run's time span", "Martin & Moyce 1952")]
         window = f"{self.p['t_min']:g} <= T <= {self.p['t_max']:g}"

@@ -453,7 +453,6 @@ def compare_figure(runs: Sequence[xr.Dataset], probes: Sequence[str], labels: Se
     return fig
 
 
-SURGE_WINDOW = (0.8, 2.5)  # the T range the dam-break validation and tests compare (plugins/validations.py)
 SURGE_BOUND = 0.10  # the core issue's bound on the front's relative error
 
 
@@ -489,24 +488,23 @@ def surge_figure(ds: xr.Dataset, a: float, g: float) -> "Figure":
     points in 0.8 <= T <= 2.5, with the core issue's +-10 %."""
     from matplotlib.figure import Figure
 
-    from plugins.validations import surge_front
+    from plugins.validations import SurgeFront, surge_curve, surge_errors
 
-    t, front = surge_front(ds)
-    T, Z = np.asarray(t, float) * math.sqrt(2.0 * g / a), np.asarray(front, float) / a
+    T, Z = surge_curve(ds, a, g)
+    window = {p.name: p.default for p in SurgeFront.params}  # the T range the validation compares
+    lo, hi = window["t_min"], window["t_max"]
     fig = Figure(figsize=(10.0, 4.0), layout="constrained")
     ax, ax_err = fig.subplots(1, 2)
     ax.plot(T, Z, color="k", lw=1.6, label="computed", zorder=3)
     ax.plot(T, 1.0 + 2.0 * T, color="0.5", ls="--", lw=1.0, label="Ritter 1892: Z = 1 + 2T")
-    lo, hi = SURGE_WINDOW
     ax_err.axhspan(-100 * SURGE_BOUND, 100 * SURGE_BOUND, color="C2", alpha=0.12, label="+-10 % (core issue)")
     ax_err.axhline(0.0, color="0.5", lw=0.8)
     for k, (label, ref) in enumerate(surge_references()):
         marker = "s" if label.startswith("Koshizuka") else "o"
         shown = ref[ref[:, 0] <= T[-1]]
         ax.plot(shown[:, 0], shown[:, 1], ls="none", marker=marker, ms=4, color=f"C{k}", label=label)
-        inside = shown[(shown[:, 0] >= lo) & (shown[:, 0] <= hi)]
-        err = (np.interp(inside[:, 0], T, Z) - inside[:, 1]) / inside[:, 1]
-        ax_err.plot(inside[:, 0], 100 * err, marker=marker, ms=4, lw=0.8, color=f"C{k}", label=label)
+        t_ref, err = surge_errors(T, Z, ref, lo, hi)
+        ax_err.plot(t_ref, 100 * err, marker=marker, ms=4, lw=0.8, color=f"C{k}", label=label)
     ax.axvspan(lo, hi, color="0.5", alpha=0.08)
     ax.set_xlim(0.0, T[-1])
     ax.set_ylim(bottom=min(1.0, float(Z.min())) - 0.05, top=float(Z.max()) + 0.3)
