@@ -1,2 +1,2 @@
 """Built-in sphframe plugins; importing this package registers them."""
-from plugins import boundaries, corrections, eos, excitations, geometries, integrators, kernels, probes, validations, viscosity  # noqa: F401
+from plugins import boundaries, corrections, diffusion, eos, excitations, geometries, integrators, kernels, probes, validations, viscosity  # noqa: F401

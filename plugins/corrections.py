@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 from numba import njit, prange
 
 from sphframe.codegen import Term
 from sphframe.registry import Param, Plugin, register
+
+if TYPE_CHECKING:
+    from sphframe.simulation import Derived
 
 
 @dataclass
@@ -39,8 +42,9 @@ class Correction(Plugin):
     def passes(self) -> list[CorrectionPass]:
         return []
 
-    def force_terms(self, dx: float, h: float) -> list[Term]:
-        """Terms this correction adds to the fused force pass (summed with the forces, same pairs)."""
+    def force_terms(self, d: Derived) -> list[Term]:
+        """Terms this correction adds to the fused force pass (summed with the forces, same pairs), built
+        from the run's derived values ``d`` (dx, h, rho0, c0, gravity, ...)."""
         return []
 
     after_step_writes: tuple[str, ...] = ("x", "y")  # the fields the after-integrate step changes
@@ -392,7 +396,7 @@ class ParticleShifting(Correction):
                 "the long dam break and case 1 at 0.3 rad; the spray density floor (correction 'spray', in "
                 "method=improved_shifting) held those runs (README, Stability suite)")
 
-    def force_terms(self, dx: float, h: float) -> list[Term]:
+    def force_terms(self, d: Derived) -> list[Term]:
         return [concentration_gradient_term("correction 'shifting': concentration gradient grad C and div r "
                                             "for the particle shift after the step")]
 
@@ -469,7 +473,7 @@ class SprayDensityFloor(Correction):
     after_step_writes = ("rho", "rho_old")
     after_step_reason = "spray density floored at rho0 after the step"
 
-    def force_terms(self, dx: float, h: float) -> list[Term]:
+    def force_terms(self, d: Derived) -> list[Term]:
         return [fluid_neighbour_count_term("correction 'spray': fluid neighbours of each fluid particle, "
                                            "for the spray density floor after the step")]
 

@@ -73,7 +73,8 @@ class Verlet(Integrator):
     and every ``euler_every`` steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt (drho/dt)^n, which
     keeps the two interleaved solutions from drifting apart. Density is advanced like velocity in a
     central-difference (leapfrog) way, which is stable for the acoustic rho-v coupling; a kick-drift-kick
-    scheme that kicks rho and v together is not.
+    scheme that kicks rho and v together is not. A diffusion term in drho/dt must be evaluated at
+    rho^{n-1} (``rho_old``) to be stable in this leapfrog (correction ``diffusion``, plugins/diffusion.py).
     Time step (REFERENCE.md section 2; Monaghan 1992):
     dt = min(C_cfl h / (c0 + |v|max), C_f sqrt(h / |a|max), C_v h^2 / nu), capped by dt_max.
     """

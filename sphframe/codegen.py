@@ -53,6 +53,8 @@ class Term:
     ``accumulators`` maps a local accumulator name to the field it is written to
     at the end of the i loop (several terms may share one accumulator).
     ``fluid_only`` terms run only for fluid particles i (kind 0).
+    ``gravity_vector`` names two constants (x, y) that hold a vector along gravity: in the tank frame of
+    a moving tank, where gravity turns in the tank's axes, the force stage turns them with it.
     """
 
     name: str
@@ -68,6 +70,7 @@ class Term:
     needs_w: bool = False
     wall_wall: bool = False
     on_repulsive: bool = False
+    gravity_vector: tuple[str, ...] = ()  # two constants holding a vector along gravity, in the run's axes
 
     @property
     def writes(self) -> tuple[str, ...]:

@@ -192,8 +192,9 @@ def _run_built(sim: Simulation, cfg: dict[str, Any], out_dir: str, log: Callable
     log(f"sphframe: done, {cost['steps']} steps in {cost['seconds']:.2f} s "
         f"({cost['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s), first compile and set-up "
         f"{cost['compile_seconds']:.2f} s; wrote {os.path.join(out_dir, SIM_FILE) if writer else 'nothing'}")
-    with open(os.path.join(out_dir, "cost.json"), "w") as fh:
-        json.dump({k: v for k, v in cost.items()}, fh, indent=1, default=float)
+    if writer is not None or os.path.isdir(out_dir):  # run.output = false creates no folder of its own
+        with open(os.path.join(out_dir, "cost.json"), "w") as fh:
+            json.dump({k: v for k, v in cost.items()}, fh, indent=1, default=float)
     return sim
 
 

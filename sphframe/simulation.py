@@ -425,7 +425,7 @@ class Simulation:
             terms.append(BodyForce.term(self.scene["body_force_x"], 0.0,
                                         f"scene.body_force_x = {self.scene['body_force_x']} != 0"))
         for corr in self.corrections.values():
-            terms += corr.force_terms(d.dx, d.h)
+            terms += corr.force_terms(d)
         return terms
 
     @property
@@ -584,13 +584,23 @@ class Simulation:
                            use_neighbours=nlist is not None, neighbour_max=nlist.stride if nlist else 0)
         self.passes["forces"] = npass
         forces = npass.bind({**f, **(nlist.arrays if nlist else {})}, grid, d.h, sigma, support2)
-        if exc.moves and "rep_c" in npass.consts:
+        turning = exc.moves and "rep_c" in npass.consts  # the approach contact term's wall normals turn as the dummies' do
+        along_g = [t.gravity_vector for t in terms if t.gravity_vector] if self.tank_frame_moving else []
+        if turning or along_g:
             run_forces = forces
+            inertial = [tuple(npass.cst[4 + npass.consts.index(c)] for c in names) for names in along_g]
 
-            def forces() -> None:  # the wall normals of the approach contact term turn as the dummies' do
-                _, _, c, s, *_ = self.body_force(st.t)
-                npass.set_constant("rep_c", c)
-                npass.set_constant("rep_s", s)
+            def forces() -> None:
+                if turning:
+                    _, _, c, s, *_ = self.body_force(st.t)
+                    npass.set_constant("rep_c", c)
+                    npass.set_constant("rep_s", s)
+                if along_g:  # gravity in tank axes: R(theta)^T g
+                    th = exc.motion(st.t)[0]
+                    c, s = math.cos(th), math.sin(th)
+                    for (nx, ny), (vx, vy) in zip(along_g, inertial):
+                        npass.set_constant(nx, c * vx + s * vy)
+                        npass.set_constant(ny, -s * vx + c * vy)
                 run_forces()
         reads = sorted({"x", "y", "u", "v", "rho", "p", "m", "kind", "cells"} | {r for t in terms for r in t.reads}
                        | ({"neighbour_list"} if recorder else set()))
@@ -640,7 +650,7 @@ class Simulation:
             after_step = corr.after_integrate(d.dx, d.h, d.rho0)
             if after_step is None:
                 continue
-            term_fields = sorted({w for t in corr.force_terms(d.dx, d.h) for w in t.writes})
+            term_fields = sorted({w for t in corr.force_terms(d) for w in t.writes})
             reads = tuple(dict.fromkeys(("x", "y", "u", "v", "kind", "dt", *term_fields, *corr.after_step_writes)))
 
             def corrected_step(after_step=after_step) -> None:

@@ -41,6 +41,8 @@ VARIANTS: dict[str, list[str]] = {
     "improved/wendland": ["method=improved", "kernel=wendland_c2"],
     "improved/plain_continuity": ["method=improved", "correction.kgc.continuity=false"],
     "improved/shifting": ["method=improved_shifting"],
+    "+diffusion": ["method=traditional", "correction=[diffusion]"],
+    "improved/diffusion": ["method=improved", "correction=[kgc,mls,diffusion]"],
 }
 
 

@@ -171,3 +171,15 @@ def test_cpu_model_is_read_from_cpuinfo_and_falls_back(tmp_path) -> None:
                     "processor\t: 1\nmodel name\t: Example CPU @ 2.00GHz\n")
     assert cpu_model(str(info)) == "Example CPU @ 2.00GHz"
     assert cpu_model(str(tmp_path / "missing"))
+
+
+def test_run_output_false_writes_nothing_and_returns_the_run(tmp_path) -> None:
+    """run.output = false (the programmatic use: a script that reads the simulation's fields) runs and
+    creates no folder, no sim.nc and no cost.json (it once failed writing cost.json into a folder that
+    was never made); the run's cost is on the returned simulation."""
+    from conftest import make_config, run_silently
+
+    out = tmp_path / "never_made"
+    sim = run_silently(make_config("scene=still_tank", "run.dx=0.02", "run.max_steps=5", "run.output=false"), out)
+    assert not out.exists()
+    assert sim.cost["steps"] == 5 and sim.state.step == 5

@@ -201,6 +201,9 @@ LONG_FAILS = {
 LONG_METHODS = {method: [f"method={method}"] for method in METHODS}
 LONG_METHODS["improved_plain_continuity"] = ["method=improved", "correction.kgc.continuity=false"]
 LONG_METHODS["improved_shifting"] = ["method=improved_shifting"]
+# density diffusion (correction 'diffusion', delta-SPH, not in the paper) added to either method, since session 25
+LONG_METHODS["traditional_diffusion"] = ["method=traditional", "correction=[diffusion]"]
+LONG_METHODS["improved_diffusion"] = ["method=improved", "correction=[kgc,mls,diffusion]"]
 # the same run as test_shifting_preset_holds_the_spread_...[case1_theta0.3-cfl0.2], which asserts more of it
 LONG_RUNS = [(case, method) for case in LONG for method in LONG_METHODS
              if (case, method) != ("case1_theta0.3", "improved_shifting")]
