@@ -16,7 +16,7 @@ HYDROSTATIC_CONSTANTS = ("ddt_hx", "ddt_hy")
 
 
 def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] | None, reason: str,
-                           tait: tuple[float, float] | None = None) -> Term:
+                           tait: tuple[float, float] | None = None, rate_limit: float = 0.0) -> Term:
     """D_i = 2 delta h c0 sum_j (rho_j - rho_i - rho^H_ij) F_ij V_j over the fluid neighbours j of fluid
     particle i, with the densities of the step before (``rho_old``, DensityDiffusion),
     F_ij = - (dW/dr)(r_ij) / r_ij >= 0, V_j = m_j / rho_j, added to drho_i/dt.
@@ -24,7 +24,9 @@ def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] 
     ``coefficient`` is 2 delta h c0; ``hydrostatic`` is (-rho0 g_x / c0^2, -rho0 g_y / c0^2), so that
     rho^H_ij = - rho0 g . x_ij / c0^2, or None (rho^H = 0, Molteni & Colagrossi's form); ``tait`` is
     (1 / rho0, 2 - gamma): rho^H_ij is then scaled by s(rho_ij) = (rho_ij / rho0)^(2 - gamma) at the pair's
-    mean density rho_ij, to second order in rho_ij / rho0 - 1."""
+    mean density rho_ij, to second order in rho_ij / rho0 - 1. ``rate_limit`` > 0: D_i is scaled down
+    where lam_i dt > rate_limit, lam_i = 2 delta h c0 sum_j F_ij V_j (its own damping rate), to
+    rate_limit / (lam_i dt); dt is the step's (the constant ``ddt_dt``, Term.time_step_constant)."""
     lines = ["dd = rho_old[j] - rho_old[i]"]  # lagged one step: see DensityDiffusion
     if hydrostatic is not None:
         lines.append("dh = ddt_hx * xij + ddt_hy * yij")
@@ -32,8 +34,17 @@ def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] 
             lines += ["de = 0.5 * (rho_i + rho_j) * ddt_rho0_inv - 1.0",
                       "dh *= 1.0 + de * (ddt_a + 0.5 * ddt_a * (ddt_a - 1.0) * de)"]
         lines.append("dd -= dh")
-    lines.append("drho_acc -= ddt_coef * dd * fac * m_j / rho_j")
+    init = finish = ""
+    if rate_limit > 0:
+        lines += ["ddt_v = fac * m_j / rho_j", "ddt_sum += dd * ddt_v", "ddt_w -= ddt_v"]
+        init = "ddt_sum = 0.0\nddt_w = 0.0\n"
+        finish = ("ddt_lam = ddt_coef * ddt_w * ddt_dt\n"
+                  "drho_acc -= ddt_coef * ddt_sum * (1.0 if ddt_lam <= ddt_limit else ddt_limit / ddt_lam)\n")
+    else:
+        lines.append("drho_acc -= ddt_coef * dd * fac * m_j / rho_j")
     constants = {"ddt_coef": coefficient}
+    if rate_limit > 0:
+        constants.update(ddt_limit=rate_limit, ddt_dt=0.0)
     if hydrostatic is not None:
         constants.update(zip(HYDROSTATIC_CONSTANTS, hydrostatic))
     if tait is not None:
@@ -42,11 +53,14 @@ def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] 
         name="density_diffusion" + ("" if hydrostatic is None else "_hydrostatic" if tait is None else "_tait"),
         doc=density_diffusion_term.__doc__ or "",
         reason=reason,
+        init=init,
         pair="if kind_j == 0:\n" + "".join(f"    {line}\n" for line in lines),
+        finish=finish,
         accumulators={"drho_acc": "drho"},  # the continuity equation's own accumulator: one sum
         reads=("rho_old",),
         constants=constants,
         gravity_vector=HYDROSTATIC_CONSTANTS if hydrostatic is not None else (),
+        time_step_constant="ddt_dt" if rate_limit > 0 else "",
     )
 
 
@@ -94,6 +108,16 @@ class DensityDiffusion(Correction):
     0.6 rho0 and the run stopped at t = 0.78 s (it ran with euler_every = 10); with D(rho^{n-1}) it runs
     through, density within 0.998-1.006 rho0 at the end.
 
+    Rate limit: the lagged leapfrog needs lam dt <= 1 for every mode, and a mode's rate is at most twice
+    the particle's own, lam_i = 2 delta h c0 sum_j F_ij V_j (Gershgorin: the row sums of the diffusion
+    matrix are zero). On the lattice lam_i dt is 0.087 (delta 0.1, h = 1.3 dx, cfl 0.2), but where
+    particles crowd it grows with them: in the clumps of the improved method's paired particles at a
+    floor (67-114 fluid particles within 2h of one, 21 on the lattice) lam_i dt reached 1.02-1.14 and
+    one particle expanded to 0.68 rho0 (case 1 at 0.3 rad, t = 4.52 s; the very low fill, 3.17 s). So
+    D_i is scaled by rate_limit / (lam_i dt) where lam_i dt > ``rate_limit`` (0.5): the term does there
+    what the step can integrate, and nothing changes elsewhere. The scaling is per particle, so where it
+    acts sum_i V_i D_i = 0 no longer holds exactly.
+
     Sums are antisymmetric in i and j (rho^H_ij = - rho^H_ji), so sum_i V_i D_i = 0: the term moves
     density between fluid particles and creates none. Mass is exact in any case (constant particle
     masses). Cost: one more line in the force pass's fluid-fluid pairs, no extra pass.
@@ -108,6 +132,9 @@ class DensityDiffusion(Correction):
         Param("form", str, "tait", "tait (the pair's hydrostatic density difference at its mean density removed), "
               "fourtakas (the same at rho0, Fourtakas et al. 2019) or molteni (the plain density difference, "
               "Molteni & Colagrossi 2009)", choices=("tait", "fourtakas", "molteni")),
+        Param("rate_limit", float, 0.5, "largest lam_i dt, lam_i = 2 delta h c0 sum_j F_ij V_j the term's own damping "
+              "rate of particle i, above which the term is scaled down (the lagged leapfrog needs <= 0.5; 0 = none)",
+              low=0.0, high=0.5),
     )
     after_step_writes = ()
 
@@ -120,4 +147,5 @@ class DensityDiffusion(Correction):
         tait = (1.0 / d.rho0, 2.0 - d.rho0 * d.c0 * d.c0 / d.b) if form == "tait" else None  # gamma = rho0 c0^2 / B
         return [density_diffusion_term(coefficient, hydrostatic,
                                        f"correction 'diffusion': density diffusion in the continuity equation, "
-                                       f"delta = {self.p['delta']}, {form} form", tait)]
+                                       f"delta = {self.p['delta']}, {form} form", tait,
+                                       float(self.p["rate_limit"]))]

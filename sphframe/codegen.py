@@ -55,6 +55,8 @@ class Term:
     ``fluid_only`` terms run only for fluid particles i (kind 0).
     ``gravity_vector`` names two constants (x, y) that hold a vector along gravity: in the tank frame of
     a moving tank, where gravity turns in the tank's axes, the force stage turns them with it.
+    ``time_step_constant`` names a constant that the force stage sets to the time step the pass's rates
+    will be integrated over (a term that limits itself to what the step can integrate).
     """
 
     name: str
@@ -71,6 +73,7 @@ class Term:
     wall_wall: bool = False
     on_repulsive: bool = False
     gravity_vector: tuple[str, ...] = ()  # two constants holding a vector along gravity, in the run's axes
+    time_step_constant: str = ""  # a constant the force stage sets to the step's dt before each pass
 
     @property
     def writes(self) -> tuple[str, ...]:

@@ -586,7 +586,8 @@ class Simulation:
         forces = npass.bind({**f, **(nlist.arrays if nlist else {})}, grid, d.h, sigma, support2)
         turning = exc.moves and "rep_c" in npass.consts  # the approach contact term's wall normals turn as the dummies' do
         along_g = [t.gravity_vector for t in terms if t.gravity_vector] if self.tank_frame_moving else []
-        if turning or along_g:
+        dt_constants = [t.time_step_constant for t in terms if t.time_step_constant]
+        if turning or along_g or dt_constants:
             run_forces = forces
             inertial = [tuple(npass.cst[4 + npass.consts.index(c)] for c in names) for names in along_g]
 
@@ -601,9 +602,11 @@ class Simulation:
                     for (nx, ny), (vx, vy) in zip(along_g, inertial):
                         npass.set_constant(nx, c * vx + s * vy)
                         npass.set_constant(ny, -s * vx + c * vy)
+                for name in dt_constants:  # the step this pass's rates will be integrated over
+                    npass.set_constant(name, st.dt)
                 run_forces()
         reads = sorted({"x", "y", "u", "v", "rho", "p", "m", "kind", "cells"} | {r for t in terms for r in t.reads}
-                       | ({"neighbour_list"} if recorder else set()))
+                       | ({"neighbour_list"} if recorder else set()) | ({"dt"} if dt_constants else set()))
         g.add(Stage("forces", forces, tuple(reads), tuple(sorted({w for t in terms for w in t.writes})),
                     f"one fused neighbour pass with {len(terms)} terms, kernel {kernel.name!r}"
                     + (f", over the neighbour list recorded by {recorder!r}" if recorder else ""), terms=terms))

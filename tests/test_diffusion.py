@@ -111,22 +111,14 @@ def test_the_term_moves_density_and_creates_none(form: str) -> None:
     assert np.abs(plain_rate[fluid]).max() == 0.0  # at rest the continuity equation adds nothing
 
 
-def test_a_checkerboard_density_decays_as_the_lagged_leapfrog_says() -> None:
-    """Stability of the term under the Verlet integrator's leapfrog in density (plugins/diffusion.py,
-    DensityDiffusion; the leapfrog with lagged diffusion, Durran 2010, Numerical Methods for Fluid
-    Dynamics). A checkerboard rho = rho0 + eps (-1)^(ix + iy) on the square lattice of water at rest
-    (no gravity, a full closed tank) is invisible to the pressure gradient (each neighbour has its mirror
-    image with the same pressure) and an eigenmode of the diffusion, D = - lam (rho - rho0), so inside
-    the water its amplitude a_n follows the scheme exactly: the Euler first step a_1 = (1 - lam dt) a_0,
-    then a_{n+1} = (1 - 2 lam dt) a_{n-1} with D at the step before (rho_old), which decays for
-    lam dt <= 1. With D at step n, a_{n+1} = a_{n-1} - 2 lam dt a_n has a root beyond -1 and the
-    amplitude's odd-even part grows (measured with that code: a_30 = 0.135 and rising, against
-    0.0197 here); the Euler step every 40 steps held it back only partly, and improved SPH with the term
-    stopped on the Buchner dam break. Measured here: the recursion to 1e-5 of a_0 over 30 steps, with no
-    Euler step in between (euler_every = 1000). Asserted: within 2e-3 of a_0 at every step."""
+def checkerboard_decay(*overrides: str, steps: int = 30) -> tuple[float, list[float], list[float]]:
+    """The checkerboard rho = rho0 + (-1)^(ix + iy) kg/m^3 on the square lattice of water at rest (no gravity,
+    a full closed tank, traditional SPH with the term), stepped ``steps`` times with no Euler step after
+    the first. Returns (lam dt, the measured amplitude a_n inside the water, the lagged leapfrog's a_n),
+    lam = - D / (rho - rho0) the term's rate on the mode as the force pass gives it for the step's dt."""
     sim = Simulation.build(make_config(
         "scene=still_tank", "correction=[diffusion]", "scene.gravity=0", "scene.fill_ratio=1.0", "eos.c0=20.0",
-        "scene.probes=[]", "integrator.euler_every=1000", "run.guard_every=0", "run.output=false"))
+        "scene.probes=[]", "integrator.euler_every=1000", "run.guard_every=0", "run.output=false", *overrides))
     st, f, d = sim.state, sim.state.fields, sim.derived
 
     def inner_checkerboard() -> tuple[np.ndarray, np.ndarray]:
@@ -137,27 +129,66 @@ def test_a_checkerboard_density_decays_as_the_lagged_leapfrog_says() -> None:
     sim.graph.get("neighbour_search").run()
     sign, inner = inner_checkerboard()
     fluid = f["kind"] == 0
-    f["rho"][fluid] = f["rho_old"][fluid] = d.rho0 + sign[fluid]  # eps = 1 kg/m^3
+    f["rho"][fluid] = f["rho_old"][fluid] = d.rho0 + sign[fluid]
+    sim.prepare()  # compiles, sorts the particles and sets the first dt; the densities stay
+    sign, inner = inner_checkerboard()
     for name in ("eos", "forces"):
         sim.graph.get(name).run()
     lam = -f["drho"][inner] / sign[inner]
     assert lam.std() < 1e-2 * lam.mean()  # an eigenmode inside the water
-    lam = float(lam.mean())
-    sim.prepare()
+    lam_dt = float(lam.mean()) * st.dt
     stages = sim.graph.by_schedule("step", "every")
     measured, predicted = [1.0], [1.0]
-    for n in range(30):
+    for n in range(steps):
         st.step += 1
         for stage in stages:
             if stage.due(st.step):
                 stage()
         sign, inner = inner_checkerboard()
         measured.append(float(np.mean((f["rho"][inner] - d.rho0) * sign[inner])))
-        damp = lam * st.dt_taken
-        predicted.append(predicted[-1] * (1.0 - damp) if n == 0 else predicted[-2] * (1.0 - 2.0 * damp))
-    assert 0.05 < lam * st.dt_taken < 0.5  # the test's regime: a strongly damped mode
+        predicted.append(predicted[-1] * (1.0 - lam_dt) if n == 0 else predicted[-2] * (1.0 - 2.0 * lam_dt))
+    return lam_dt, measured, predicted
+
+
+def test_a_checkerboard_density_decays_as_the_lagged_leapfrog_says() -> None:
+    """Stability of the term under the Verlet integrator's leapfrog in density (plugins/diffusion.py,
+    DensityDiffusion; the leapfrog with lagged diffusion, Durran 2010, Numerical Methods for Fluid
+    Dynamics). The checkerboard rho = rho0 + eps (-1)^(ix + iy) on the square lattice of water at rest
+    is invisible to the pressure gradient (each neighbour has its mirror image with the same pressure)
+    and an eigenmode of the diffusion, D = - lam (rho - rho0), so inside the water its amplitude a_n
+    follows the scheme exactly: the Euler first step a_1 = (1 - lam dt) a_0, then a_{n+1} =
+    (1 - 2 lam dt) a_{n-1} with D at the step before (rho_old), which decays for lam dt <= 1. With D at
+    step n, a_{n+1} = a_{n-1} - 2 lam dt a_n has a root beyond -1 and the amplitude's odd-even part
+    grows (measured with that code: a_30 = 0.135 and rising, against 0.0197 here); the Euler step every
+    40 steps held it back only partly, and improved SPH with the term stopped on the Buchner dam break.
+    Measured here (delta = 0.1, lam dt = 0.115): the recursion to 1e-5 of a_0 over 30 steps. Asserted:
+    within 2e-3 of a_0 at every step."""
+    lam_dt, measured, predicted = checkerboard_decay()
+    assert 0.05 < lam_dt < 0.5  # the test's regime: a strongly damped mode, the rate limit not reached
     np.testing.assert_allclose(measured, predicted, atol=2e-3)
     assert measured[-1] < 0.03
+
+
+def test_the_rate_limit_keeps_the_lagged_leapfrog_stable_where_particles_crowd() -> None:
+    """Where particles crowd (a clump of the improved method's paired particles at a floor: 67-114 fluid
+    particles within 2h of one, 21 on the lattice), the term's own rate lam_i = 2 delta h c0 sum_j
+    F_ij V_j grows with them (measured in the two runs that lost a particle at 0.68 rho0: lam_i dt =
+    1.02-1.14 in the last frames against 0.087 on the lattice), and past lam dt = 1 the lagged leapfrog's
+    factors +- sqrt(1 - 2 lam dt) leave the unit circle. The same happens on the lattice with delta = 1
+    (lam dt = 1.15 on the checkerboard): without the limit (rate_limit = 0) the checkerboard grows as
+    the recursion says (a_30 = -53.4 measured, -53.6 predicted); with the default limit (lam_i dt <= 0.5,
+    so that the mode's rate, at most twice lam_i, keeps lam dt <= 1) it decays as the recursion with the limited
+    rate says (the mode's lam dt 0.70, measured within 3e-7 of a_0, a_30 = 1e-6). Asserted: the
+    unlimited one grows past its start and follows its recursion within 1 %, the limited one within
+    2e-3 of a_0 and below 0.05 a_0 after 30 steps."""
+    lam_dt, measured, predicted = checkerboard_decay("correction.diffusion.delta=1.0",
+                                                     "correction.diffusion.rate_limit=0")
+    lam_dt_l, measured_l, predicted_l = checkerboard_decay("correction.diffusion.delta=1.0")
+    assert lam_dt > 1.0 and lam_dt_l <= 1.0
+    assert abs(measured[-1]) > 1.0
+    np.testing.assert_allclose(measured, predicted, rtol=1e-2, atol=2e-3)
+    np.testing.assert_allclose(measured_l, predicted_l, atol=2e-3)
+    assert abs(measured_l[-1]) < 0.05
 
 
 def test_delta_zero_removes_the_term_and_the_forms_name_theirs() -> None:

@@ -184,6 +184,18 @@ LONG_FAILS = {
     # t = 3.01 s); in session 10 it ran stable (lowest fluid density in the frames 0.88 rho0), so it is
     # asserted now.
     ("case1_baffle", "traditional"): "a fluid particle enters the 2-row baffle plate at t = 0.27 s (dx = 4 mm)",
+    # Session 25, density diffusion (correction 'diffusion', tait form, delta 0.1), one run each: the baffle
+    # plate lets traditional SPH's particle in with the term as without it (t = 0.376 s, dx = 4 mm).
+    # The improved method with the term lagged but without its rate limit lost case 1 at 0.3 rad (4.52 s)
+    # and the very low fill (3.17 s), which the preset alone holds, the same way: the corrected continuity
+    # equation pairs particles at the floor (1 123 and 263 pairs closer than 0.05 dx; the preset alone
+    # pairs as much in the low fill, 715 at most), 67-114 fluid particles gather within 2h of one (21 on
+    # the lattice), the term's own rate there reaches lam_i dt = 1.02-1.14, past the lagged leapfrog's
+    # limit, and one particle expands to 0.68 rho0. With the rate limit (lam_i dt <= 0.5,
+    # plugins/diffusion.py) both ran through (case 1: 4.6 s, density 0.988-1.035 rho0 at the end; low
+    # fill: 0.97-1.03 rho0, 858 pairs at most). Diffusing with the cdsbt dummies as well had not helped.
+    ("case1_baffle", "traditional_diffusion"): "a fluid particle enters the 2-row baffle plate at t = 0.38 s "
+                                               "(dx = 4 mm), as without diffusion",
     # Session 22, particle shifting without the spray floor: case2, case1_baffle and low_fill stable; the dam
     # break failed in 2 of 3 runs (cfl 0.19 / 0.2) as the improved wall did before the approach contact
     # term: a spray particle with 2-3 fluid neighbours hits the roof at 9 m/s, bounces off at 7 m/s and
