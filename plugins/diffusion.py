@@ -120,7 +120,9 @@ class DensityDiffusion(Correction):
 
     Sums are antisymmetric in i and j (rho^H_ij = - rho^H_ji), so sum_i V_i D_i = 0: the term moves
     density between fluid particles and creates none. Mass is exact in any case (constant particle
-    masses). Cost: one more line in the force pass's fluid-fluid pairs, no extra pass.
+    masses). Cost: a few more lines in the force pass's fluid-fluid pairs (the densities of the step
+    before, the particle's own rate for the limit), no extra pass: 1.20-1.25x the time per particle-step
+    of traditional SPH, 1.09-1.18x that of the improved method (sphframe-bench, dam break, session 25).
     Not part of the paper's method: ``correction=[diffusion]`` (traditional SPH with delta-SPH), or
     ``correction=[kgc,mls,diffusion]`` added to the improved method.
     """

@@ -397,6 +397,10 @@ class NeighbourPass:
             values.update(t.constants)
         return np.array([h, hinv, sigma, support2] + [float(values[c]) for c in self.consts], dtype=np.float64)
 
+    def constant(self, name: str) -> float:
+        """The current value of a declared constant of the bound pass."""
+        return float(self.cst[4 + self.consts.index(name)])
+
     def set_constant(self, name: str, value: float) -> None:
         """Change a declared constant of the bound pass (e.g. a body force that varies in time); a
         pass-level constant (``fixed``, such as a grown neighbour-list stride) keeps the new value for

@@ -589,7 +589,7 @@ class Simulation:
         dt_constants = [t.time_step_constant for t in terms if t.time_step_constant]
         if turning or along_g or dt_constants:
             run_forces = forces
-            inertial = [tuple(npass.cst[4 + npass.consts.index(c)] for c in names) for names in along_g]
+            inertial = [tuple(npass.constant(c) for c in names) for names in along_g]
 
             def forces() -> None:
                 if turning:

@@ -225,7 +225,7 @@ def test_in_the_tank_frame_the_hydrostatic_part_turns_with_gravity(tmp_path) -> 
     d = sim.derived
     theta = sim.plugins["excitation"].motion(sim.state.t - sim.state.dt_taken)[0]
     assert abs(theta) > 1e-4
-    cst = {c: npass.cst[4 + npass.consts.index(c)] for c in ("ddt_hx", "ddt_hy")}
+    cst = {c: npass.constant(c) for c in ("ddt_hx", "ddt_hy")}
     scale = d.rho0 * d.gravity / d.c0**2
     assert cst["ddt_hx"] == pytest.approx(math.sin(theta) * scale, rel=1e-12)
     assert cst["ddt_hy"] == pytest.approx(math.cos(theta) * scale, rel=1e-12)
