@@ -170,17 +170,24 @@ def kgc_matrix_term(det_min: float) -> Term:
 
 
 @njit(cache=True, parallel=True)
-def apply_density(rho, rho_old, rho_new, kind):
-    """rho <- rho_new for fluid particles, and rho_old shifted by the same amount.
+def apply_density(rho, rho_old, rho_new, kind, shift_old):
+    """rho <- rho_new for fluid particles, and (``shift_old``) rho_old shifted by the same amount.
 
     The Verlet scheme carries two interleaved levels (rho^n, rho^{n-1}); shifting both keeps their
     difference, so the correction neither is undone on the next step nor doubles the next increment.
+    The symplectic scheme keeps no other level at the start of a step (nothing to shift).
     """
     for i in prange(rho.shape[0]):
         if kind[i] == 0:
             delta = rho_new[i] - rho[i]
             rho[i] = rho_new[i]
-            rho_old[i] += delta
+            if shift_old:
+                rho_old[i] += delta
+
+
+def reinitialise_density(f: dict) -> None:
+    """rho <- rho_new for the fluid, with the integrator's rho_old where it keeps one (apply_density)."""
+    apply_density(f["rho"], f.get("rho_old", f["rho_new"]), f["rho_new"], f["kind"], "rho_old" in f)
 
 
 def shepard_term() -> Term:
@@ -217,7 +224,7 @@ class ShepardDensity(Correction):
     def passes(self) -> list[CorrectionPass]:
         return [CorrectionPass("shepard", [shepard_term()], f"correction 'shepard': density re-initialised every "
                                f"{self.p['every']} steps", schedule="every", every=int(self.p["every"]),
-                               after=lambda f: apply_density(f["rho"], f["rho_old"], f["rho_new"], f["kind"]),
+                               after=reinitialise_density,
                                fields={"rho_new": 0.0})]
 
 
@@ -304,7 +311,7 @@ class MLSDensity(Correction):
             CorrectionPass("mls_matrix", [mls_matrix_term(self.p["det_min"])], why, schedule="every", every=every,
                            fields={"mls_b0": 0.0, "mls_b1": 0.0, "mls_b2": 0.0}),
             CorrectionPass("mls_density", [mls_density_term()], why, schedule="every", every=every,
-                           after=lambda f: apply_density(f["rho"], f["rho_old"], f["rho_new"], f["kind"]),
+                           after=reinitialise_density,
                            fields={"rho_new": 0.0}),
         ]
 

@@ -16,9 +16,11 @@ HYDROSTATIC_CONSTANTS = ("ddt_hx", "ddt_hy")
 
 
 def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] | None, reason: str,
-                           tait: tuple[float, float] | None = None, rate_limit: float = 0.0) -> Term:
+                           tait: tuple[float, float] | None = None, rate_limit: float = 0.0,
+                           density: str = "rho_old") -> Term:
     """D_i = 2 delta h c0 sum_j (rho_j - rho_i - rho^H_ij) F_ij V_j over the fluid neighbours j of fluid
-    particle i, with the densities of the step before (``rho_old``, DensityDiffusion),
+    particle i, with the densities of the field ``density``: the step before (``rho_old``) for the
+    Verlet leapfrog, the current ones (``rho``) for the symplectic scheme (DensityDiffusion),
     F_ij = - (dW/dr)(r_ij) / r_ij >= 0, V_j = m_j / rho_j, added to drho_i/dt.
 
     ``coefficient`` is 2 delta h c0; ``hydrostatic`` is (-rho0 g_x / c0^2, -rho0 g_y / c0^2), so that
@@ -27,7 +29,8 @@ def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] 
     mean density rho_ij, to second order in rho_ij / rho0 - 1. ``rate_limit`` > 0: D_i is scaled down
     where lam_i dt > rate_limit, lam_i = 2 delta h c0 sum_j F_ij V_j (its own damping rate), to
     rate_limit / (lam_i dt); dt is the step's (the constant ``ddt_dt``, Term.time_step_constant)."""
-    lines = ["dd = rho_old[j] - rho_old[i]"]  # lagged one step: see DensityDiffusion
+    lagged = density != "rho"  # lagged one step for the leapfrog: see DensityDiffusion
+    lines = [f"dd = {density}[j] - {density}[i]" if lagged else "dd = rho_j - rho_i"]
     if hydrostatic is not None:
         lines.append("dh = ddt_hx * xij + ddt_hy * yij")
         if tait is not None:
@@ -57,7 +60,7 @@ def density_diffusion_term(coefficient: float, hydrostatic: tuple[float, float] 
         pair="if kind_j == 0:\n" + "".join(f"    {line}\n" for line in lines),
         finish=finish,
         accumulators={"drho_acc": "drho"},  # the continuity equation's own accumulator: one sum
-        reads=("rho_old",),
+        reads=(density,) if lagged else (),
         constants=constants,
         gravity_vector=HYDROSTATIC_CONSTANTS if hydrostatic is not None else (),
         time_step_constant="ddt_dt" if rate_limit > 0 else "",
@@ -106,7 +109,8 @@ class DensityDiffusion(Correction):
     stable for lam dt <= 1 and damping the leapfrog's spurious mode as well. Measured, improved SPH
     with diffusion on the Buchner dam break at 15 mm: with D(rho^n) the density near the wall fell to
     0.6 rho0 and the run stopped at t = 0.78 s (it ran with euler_every = 10); with D(rho^{n-1}) it runs
-    through, density within 0.998-1.006 rho0 at the end.
+    through, density within 0.998-1.006 rho0 at the end. The symplectic integrator has no such mode: there
+    the term reads the current density (``integrator=symplectic``; explicit midpoint, stable for lam dt <= 2).
 
     Rate limit: the lagged leapfrog needs lam dt <= 1 for every mode, and a mode's rate is at most twice
     the particle's own, lam_i = 2 delta h c0 sum_j F_ij V_j (Gershgorin: the row sums of the diffusion
@@ -149,5 +153,7 @@ class DensityDiffusion(Correction):
         tait = (1.0 / d.rho0, 2.0 - d.rho0 * d.c0 * d.c0 / d.b) if form == "tait" else None  # gamma = rho0 c0^2 / B
         return [density_diffusion_term(coefficient, hydrostatic,
                                        f"correction 'diffusion': density diffusion in the continuity equation, "
-                                       f"delta = {self.p['delta']}, {form} form", tait,
-                                       float(self.p["rate_limit"]))]
+                                       f"delta = {self.p['delta']}, {form} form"
+                                       + ("" if d.diffusion_density == "rho" else
+                                          f", at the densities of the step before ({d.diffusion_density})"), tait,
+                                       float(self.p["rate_limit"]), d.diffusion_density)]

@@ -56,16 +56,66 @@ def verlet_update(x, y, u, v, rho, u_old, v_old, rho_old, ax, ay, drho, kind, dt
         amax2[c] = am
 
 
+STEP_PARAMS = (
+    Param("cfl", float, 0.2, "acoustic Courant number C_cfl", low=0.01, high=1.0),
+    Param("force_factor", float, 0.25, "force limit factor C_f", low=0.01, high=1.0),
+    Param("viscous_factor", float, 0.125, "viscous limit factor C_v", low=0.01, high=0.5),
+    Param("dt_max", float, 1e-3, "largest time step (s)", low=0.0, low_open=True),
+    Param("dt_fixed", float, 0.0, "fixed time step (s); 0 means adaptive", low=0.0),
+)
+
+
 class Integrator(Plugin):
+    """A time integrator. ``fields`` maps each extra per-particle level it keeps (sorted with the
+    particles) to the field it starts as a copy of. ``evaluations`` is how many force evaluations one
+    step takes: 2 means the simulation calls ``predict`` after the first, reruns the stages before the
+    integrator at the predicted state (t + dt/2), then calls ``update``. ``diffusion_density`` is the
+    density a diffusive term in drho/dt must read to be stable in this scheme (plugins/diffusion.py)."""
+
     kind = "integrator"
+    fields: dict[str, str] = {}
+    evaluations = 1
+    diffusion_density = "rho"
+
+    def predict(self, f: dict, dt: float, wall_rho_min: float) -> None:
+        """The half step of a two-evaluation scheme (``evaluations`` = 2)."""
+        raise NotImplementedError(f"integrator {self.name!r} takes one force evaluation per step")
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
         """The integrator's own state besides the particle fields (saved in checkpoints)."""
         return {}
 
 
+class AdaptiveStep(Integrator):
+    """An integrator whose ``update`` fills per-chunk maxima of |v|^2 and |a|^2 over the fluid, from which
+    the next step is dt = min(C_cfl h / (c0 + |v|max), C_f sqrt(h / |a|max), C_v h^2 / nu, dt_max), or
+    ``dt_fixed`` (REFERENCE.md section 2; Monaghan 1992)."""
+
+    params = STEP_PARAMS
+
+    def setup(self) -> None:
+        self.vmax2 = np.zeros(N_CHUNKS)
+        self.amax2 = np.zeros(N_CHUNKS)
+
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        return {"vmax2": self.vmax2, "amax2": self.amax2}
+
+    def next_dt(self, h: float, c0: float, nu: float) -> float:
+        p = self.p
+        if p["dt_fixed"] > 0:
+            return float(p["dt_fixed"])
+        vmax = math.sqrt(float(self.vmax2.max()))
+        amax = math.sqrt(float(self.amax2.max()))
+        dt = p["cfl"] * h / (c0 + vmax)
+        if amax > 0:
+            dt = min(dt, p["force_factor"] * math.sqrt(h / amax))
+        if nu > 0:
+            dt = min(dt, p["viscous_factor"] * h * h / nu)
+        return min(dt, float(p["dt_max"]))
+
+
 @register
-class Verlet(Integrator):
+class Verlet(AdaptiveStep):
     """Verlet scheme with one force evaluation per step (Verlet 1967; as used with dynamic boundaries by
     Crespo et al. 2015, DualSPHysics, Comput. Phys. Commun. 187:204):
 
@@ -80,40 +130,105 @@ class Verlet(Integrator):
     """
 
     name = "verlet"
-    params = (
-        Param("cfl", float, 0.2, "acoustic Courant number C_cfl", low=0.01, high=1.0),
-        Param("force_factor", float, 0.25, "force limit factor C_f", low=0.01, high=1.0),
-        Param("viscous_factor", float, 0.125, "viscous limit factor C_v", low=0.01, high=0.5),
-        Param("dt_max", float, 1e-3, "largest time step (s)", low=0.0, low_open=True),
-        Param("dt_fixed", float, 0.0, "fixed time step (s); 0 means adaptive", low=0.0),
-        Param("euler_every", int, 40, "an Euler step every N steps", low=1, high=1000),
-    )
-    fields = ("u_old", "v_old", "rho_old")
-
-    def setup(self) -> None:
-        self.vmax2 = np.zeros(N_CHUNKS)
-        self.amax2 = np.zeros(N_CHUNKS)
-
-    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
-        return {"vmax2": self.vmax2, "amax2": self.amax2}
-
-    def first_dt(self, h: float, c0: float, nu: float) -> float:
-        return self.next_dt(h, c0, nu)
-
-    def next_dt(self, h: float, c0: float, nu: float) -> float:
-        """Adaptive step from the chunk maxima filled by the last update."""
-        if self.p["dt_fixed"] > 0:
-            return float(self.p["dt_fixed"])
-        vmax = math.sqrt(float(self.vmax2.max()))
-        amax = math.sqrt(float(self.amax2.max()))
-        dt = self.p["cfl"] * h / (c0 + vmax)
-        if amax > 0:
-            dt = min(dt, self.p["force_factor"] * math.sqrt(h / amax))
-        if nu > 0:
-            dt = min(dt, self.p["viscous_factor"] * h * h / nu)
-        return min(dt, float(self.p["dt_max"]))
+    params = STEP_PARAMS + (Param("euler_every", int, 40, "an Euler step every N steps", low=1, high=1000),)
+    fields = {"u_old": "u", "v_old": "v", "rho_old": "rho"}
+    diffusion_density = "rho_old"
 
     def update(self, f: dict, step: int, dt: float, wall_rho_min: float) -> None:
         euler = step % self.p["euler_every"] == 0 or step == 1
         verlet_update(f["x"], f["y"], f["u"], f["v"], f["rho"], f["u_old"], f["v_old"], f["rho_old"],
                       f["ax"], f["ay"], f["drho"], f["kind"], dt, euler, wall_rho_min, self.vmax2, self.amax2)
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def symplectic_predict(x, y, u, v, rho, x_n, y_n, u_n, v_n, rho_n, ax, ay, drho, kind, dt, wall_rho_min):
+    """The symplectic scheme's half step from the rates at t^n: keep the state of t^n in the ``_n``
+    levels, then x += dt/2 v, v += dt/2 a, rho += dt/2 drho/dt (walls: rho only, floored)."""
+    half = 0.5 * dt
+    for i in prange(x.shape[0]):
+        r = rho[i]
+        rho_n[i] = r
+        rn = r + half * drho[i]
+        if kind[i] == 0:
+            x_n[i] = x[i]
+            y_n[i] = y[i]
+            u_n[i] = u[i]
+            v_n[i] = v[i]
+            x[i] += half * u[i]
+            y[i] += half * v[i]
+            u[i] += half * ax[i]
+            v[i] += half * ay[i]
+        elif rn < wall_rho_min:
+            rn = wall_rho_min
+        rho[i] = rn
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def symplectic_correct(x, y, u, v, rho, x_n, y_n, u_n, v_n, rho_n, ax, ay, drho, kind, dt, wall_rho_min,
+                       vmax2, amax2):
+    """The symplectic scheme's full step from the rates at t^{n+1/2} (held in ax, ay, drho, with rho at
+    t^{n+1/2}), and per-chunk maxima of |v|^2 and |a|^2 over the fluid:
+    v^{n+1} = v^n + dt a,  x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2,  rho^{n+1} = rho^n (2 - eps) / (2 + eps)
+    with eps = - (drho/dt / rho) dt (walls: rho only, floored)."""
+    n = x.shape[0]
+    nch = vmax2.shape[0]
+    for c in prange(nch):
+        lo = c * n // nch
+        hi = (c + 1) * n // nch
+        vm = 0.0
+        am = 0.0
+        for i in range(lo, hi):
+            eps = -drho[i] / rho[i] * dt
+            rn = rho_n[i] * (2.0 - eps) / (2.0 + eps)
+            if kind[i] == 0:
+                axi = ax[i]
+                ayi = ay[i]
+                un = u_n[i] + dt * axi
+                vn = v_n[i] + dt * ayi
+                x[i] = x_n[i] + 0.5 * dt * (u_n[i] + un)
+                y[i] = y_n[i] + 0.5 * dt * (v_n[i] + vn)
+                u[i] = un
+                v[i] = vn
+                vm = max(vm, un * un + vn * vn)
+                am = max(am, axi * axi + ayi * ayi)
+            elif rn < wall_rho_min:
+                rn = wall_rho_min
+            rho[i] = rn
+        vmax2[c] = vm
+        amax2[c] = am
+
+
+@register
+class Symplectic(AdaptiveStep):
+    """Symplectic position-Verlet scheme, second order in time, two force evaluations per step
+    (Leimkuhler, Reich & Skeel 1996; for SPH Monaghan 2005, Rep. Prog. Phys. 68:1703; DualSPHysics'
+    ``Symplectic``, Crespo et al. 2015, Comput. Phys. Commun. 187:204, and Dominguez et al. 2022,
+    Comput. Part. Mech. 9:867):
+
+    predictor, from the rates at t^n:  x^{n+1/2} = x^n + dt/2 v^n,  v^{n+1/2} = v^n + dt/2 a^n,
+                                       rho^{n+1/2} = rho^n + dt/2 (drho/dt)^n;
+    corrector, from the rates at t^{n+1/2}:  v^{n+1} = v^n + dt a^{n+1/2},
+                                       x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2,
+                                       rho^{n+1} = rho^n (2 - eps) / (2 + eps),  eps = - (drho/dt / rho)^{n+1/2} dt.
+
+    The density update is the (1,1) Pade form of rho^n exp(-eps) (DualSPHysics). Unlike the Verlet
+    leapfrog, the scheme has no spurious second solution: it needs no Euler resets, and a diffusive term
+    (laminar viscosity, density diffusion) read at the current state is stable for lam dt <= 2 (explicit
+    midpoint), where the leapfrog is unstable for any lam > 0. Every stage before the integrator (wall
+    motion, neighbour search, the correction passes, EOS, boundary update, forces) runs twice per step,
+    the second time at t^n + dt/2: a step costs about two Verlet steps. Time step as Verlet's
+    (REFERENCE.md section 2), from |v| and |a| after the corrector.
+    """
+
+    name = "symplectic"
+    fields = {"x_n": "x", "y_n": "y", "u_n": "u", "v_n": "v", "rho_n": "rho"}
+    evaluations = 2
+
+    def predict(self, f: dict, dt: float, wall_rho_min: float) -> None:
+        symplectic_predict(f["x"], f["y"], f["u"], f["v"], f["rho"], f["x_n"], f["y_n"], f["u_n"], f["v_n"],
+                           f["rho_n"], f["ax"], f["ay"], f["drho"], f["kind"], dt, wall_rho_min)
+
+    def update(self, f: dict, step: int, dt: float, wall_rho_min: float) -> None:
+        symplectic_correct(f["x"], f["y"], f["u"], f["v"], f["rho"], f["x_n"], f["y_n"], f["u_n"], f["v_n"],
+                           f["rho_n"], f["ax"], f["ay"], f["drho"], f["kind"], dt, wall_rho_min,
+                           self.vmax2, self.amax2)

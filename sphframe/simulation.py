@@ -28,6 +28,8 @@ from sphframe.state import WALL_DUMMY, ParticleState, make_state
 PLUGIN_GROUPS = ("kernel", "eos", "viscosity", "integrator", "boundary", "excitation", "geometry")
 ALLOWED_TOP = set(PLUGIN_GROUPS) | {"scene", "fluid", "run", "correction", "method", "explain", "resume", "hydra", "frame"}
 FRAMES = ("inertial", "tank")
+# stages a two-evaluation integrator does not repeat at the half step: the loads are sampled once a step
+ONCE_PER_STEP = ("tank_loads",)
 
 
 @dataclass
@@ -46,9 +48,10 @@ class Derived:
     gravity: float
     fluid_depth: float
     v_ref: float
+    diffusion_density: str = "rho"  # the density a diffusive term in drho/dt reads (Integrator.diffusion_density)
 
     def as_attrs(self) -> dict[str, float]:
-        return {f"derived_{k}": float(v) for k, v in self.__dict__.items()}
+        return {f"derived_{k}": float(v) for k, v in self.__dict__.items() if not isinstance(v, str)}
 
 
 @dataclass
@@ -162,7 +165,7 @@ class Simulation:
         self.derived = Derived(
             dx=dx, h=h, support=kernel.support * h, mass=rho0 * dx**self.dim, rho0=rho0, c0=c0,
             b=self.plugins["eos"].stiffness(rho0, c0), nu=nu, nu_eff=visc.kinematic(nu, c0, h), gravity=g,
-            fluid_depth=depth, v_ref=v_ref,
+            fluid_depth=depth, v_ref=v_ref, diffusion_density=self.plugins["integrator"].diffusion_density,
         )
         listed = [v for _, _, v in self._scene_list("validation", "validation", "", lambda v: True, "")]
         self.validations = [v for v in listed if not v.skip_reason(self)]
@@ -460,9 +463,9 @@ class Simulation:
         grid = self.grid
         wall_rho_min = float(self.plugins["boundary"].wall_rho_min(d.rho0))
         sigma = kernel.sigma(d.h, self.dim)
-        for name in integ.fields:
+        for name, source in integ.fields.items():
             self.state.add(name, persistent=True)
-            f[name][:] = f[name.replace("_old", "")]
+            f[name][:] = f[source]
         for corr in self.corrections.values():
             for name, fill in corr.persistent_fields.items():
                 st.add(name, persistent=True, fill=fill)
@@ -639,14 +642,30 @@ class Simulation:
                         ("ax", "ay"), f"frame = tank and excitation {exc.name!r}: gravity in tank axes, centrifugal, "
                         "Euler and Coriolis forces", doc=TankFrameForces.__doc__ or ""))
 
+        levels = tuple(integ.fields)
+        step_start = [0.0]  # t^n while a two-evaluation step is at its half
+
+        if integ.evaluations == 2:
+            def predict() -> None:
+                integ.predict(f, st.dt, wall_rho_min)
+                step_start[0] = st.t
+                st.t += 0.5 * st.dt
+
+            again = [s.name for s in g.stages if s.schedule == "step" and s.name not in ONCE_PER_STEP]
+            g.add(Stage("predict", predict, ("x", "y", "u", "v", "rho", "ax", "ay", "drho", "dt"),
+                        ("x", "y", "u", "v", "rho", "t") + levels,
+                        f"integrator {integ.name!r} takes two force evaluations per step: half step to "
+                        f"t + dt/2, then {', '.join(again)} run again at the predicted state",
+                        doc=type(integ).__doc__ or ""))
+
         def integrate() -> None:
             integ.update(f, st.step, st.dt, wall_rho_min)
-            st.t += st.dt
+            st.t = step_start[0] + st.dt if integ.evaluations == 2 else st.t + st.dt
             st.dt_taken = st.dt
             st.dt = integ.next_dt(d.h, d.c0, d.nu_eff)
 
-        g.add(Stage("integrate", integrate, ("x", "y", "u", "v", "rho", "ax", "ay", "drho", "dt") + integ.fields,
-                    ("x", "y", "u", "v", "rho", "t", "dt") + integ.fields,
+        g.add(Stage("integrate", integrate, ("x", "y", "u", "v", "rho", "ax", "ay", "drho", "dt") + levels,
+                    ("x", "y", "u", "v", "rho", "t", "dt") + (levels if integ.evaluations == 1 else ()),
                     f"integrator {integ.name!r}: advance x, v, rho by dt; next adaptive dt",
                     doc=type(integ).__doc__ or ""))
         for corr in self.corrections.values():
@@ -654,13 +673,14 @@ class Simulation:
             if after_step is None:
                 continue
             term_fields = sorted({w for t in corr.force_terms(d) for w in t.writes})
-            reads = tuple(dict.fromkeys(("x", "y", "u", "v", "kind", "dt", *term_fields, *corr.after_step_writes)))
+            writes = tuple(w for w in corr.after_step_writes if w in f)  # rho_old only where the integrator keeps it
+            reads = tuple(dict.fromkeys(("x", "y", "u", "v", "kind", "dt", *term_fields, *writes)))
 
             def corrected_step(after_step=after_step) -> None:
                 after_step(f, st.dt_taken)
 
             g.add(Stage(f"{corr.name}_step", corrected_step, reads,
-                        tuple(corr.after_step_writes) + tuple(corr.persistent_fields),
+                        writes + tuple(corr.persistent_fields),
                         f"correction {corr.name!r}: {corr.after_step_reason}",
                         doc=type(corr).__doc__ or ""))
         if self.period_x > 0:
@@ -782,11 +802,25 @@ class Simulation:
         """Every plugin this run was built from: one per group, then the corrections in order."""
         return list(self.plugins.values()) + list(self.corrections.values())
 
+    def step_plan(self) -> list[Stage]:
+        """The stages of one time step in the order they run (each still checks ``due``): the graph's
+        step and every-N stages; with a two-evaluation integrator, the stages before ``predict`` that run
+        every step (all but ONCE_PER_STEP) run again after it, at the predicted state, followed by the
+        periodic wrap if there is one, then the integrator and what follows it."""
+        stages = self.graph.by_schedule("step", "every")
+        names = [s.name for s in stages]
+        if "predict" not in names:
+            return stages
+        k = names.index("predict")
+        again = [s for s in stages[:k] if s.schedule == "step" and s.name not in ONCE_PER_STEP]
+        wrap = [s for s in stages if s.name == "periodic_wrap"]
+        return stages[:k + 1] + wrap + again + stages[k + 1:]
+
     def _guard_tripped(self, found: Any) -> None:
         """Find the stage that went wrong, put back the last good state, write it, stop."""
         from sphframe.guard import SimulationError
 
-        replay = [s for s in self.graph.by_schedule("step", "every") if s.name != "guard"]
+        replay = [s for s in self.step_plan() if s.name != "guard"]
         located = self.guard.locate(replay) or found
         message = self.guard.describe(located, self.output_path)
         self.guard.restore()
@@ -806,13 +840,15 @@ class Simulation:
         if g.has("wall_motion"):
             g.get("wall_motion").run()
         for s in g.by_schedule("step"):
-            if s.name in ("integrate", "wall_motion"):
+            if s.name in ("integrate", "predict", "wall_motion"):
                 continue
             s.run()
         for s in g.by_schedule("every"):
             s.run()
         integ = self.plugins["integrator"]
         # a zero step on copies compiles the update kernel and fills the |v|, |a| maxima for the first dt
+        if integ.evaluations == 2:
+            integ.predict({k: v.copy() for k, v in f.items()}, 0.0, 0.0)
         integ.update({k: v.copy() for k, v in f.items()}, 1, 0.0, 0.0)
         st.dt = integ.next_dt(self.derived.h, self.derived.c0, self.derived.nu_eff)
         if g.has("probes") and first_sample:
@@ -835,7 +871,7 @@ class Simulation:
         st = self.state
         g = self.graph
         self.prepare(first_sample=resume is None)
-        step_stages = g.by_schedule("step", "every")
+        step_stages = self.step_plan()
         probe_stage = g.get("probes") if g.has("probes") else None
         output_stage = g.get("output")
         t_end = rc["t_end"]

@@ -43,6 +43,8 @@ VARIANTS: dict[str, list[str]] = {
     "improved/shifting": ["method=improved_shifting"],
     "+diffusion": ["method=traditional", "correction=[diffusion]"],
     "improved/diffusion": ["method=improved", "correction=[kgc,mls,diffusion]"],
+    "traditional/symplectic": ["method=traditional", "integrator=symplectic"],
+    "improved/symplectic": ["method=improved", "integrator=symplectic"],
 }
 
 

@@ -173,11 +173,13 @@ def test_a_sliding_wall_needs_a_periodic_geometry(config, monkeypatch) -> None:
         Simulation.build(config("scene=still_tank"))
 
 
-def test_a_killed_couette_run_resumes_to_the_uninterrupted_state(tmp_path) -> None:
+@pytest.mark.parametrize("integrator, dx", [("verlet_euler1", "1.5625e-5"), ("symplectic", "2.5e-5")])
+def test_a_killed_couette_run_resumes_to_the_uninterrupted_state(tmp_path, integrator: str, dx: str) -> None:
     """Nothing lost with a sliding wall: the wall is placed from its reference position and the time
     (x_ref + U t), so a run killed after a checkpoint and resumed ends, bit for bit, where the
     uninterrupted run ends, the sliding wall's particles included (L/64, one thread, checkpoint every
-    frame)."""
+    frame). Likewise with the symplectic integrator (L/40), whose levels x_n ... rho_n are particle
+    fields saved with the others; a checkpoint falls between steps, never at a half step."""
     import subprocess
     import sys
     from pathlib import Path
@@ -187,8 +189,8 @@ def test_a_killed_couette_run_resumes_to_the_uninterrupted_state(tmp_path) -> No
     from conftest import kill_after_first_checkpoint
 
     root = Path(__file__).resolve().parent.parent
-    run = ["scene=couette", "method=traditional", "run.dx=1.5625e-5", "run.checkpoint_every=1", "run.progress=false",
-           "run.threads=1"]
+    run = ["scene=couette", "method=traditional", f"integrator={integrator}", f"run.dx={dx}", "run.checkpoint_every=1",
+           "run.progress=false", "run.threads=1"]
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert subprocess.run([sys.executable, "-m", "sphframe", *run, f"hydra.run.dir={whole}"], cwd=root,
                           capture_output=True).returncode == 0

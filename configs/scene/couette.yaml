@@ -5,14 +5,14 @@
 # Re = U L / nu = 0.025 and the steady profile is U y / L. Frames every 0.0225 s fall on the reference
 # times 0.0225, 0.045, 0.1125 and 0.225 s of the series solution (validation couette_profile).
 defaults:
+  - override /integrator: verlet_euler1
   - override /geometry: periodic_channel
   - override /excitation: none
   - override /viscosity: laminar
 
 # Every step is an Euler step, for the reason given in scene/poiseuille.yaml: the Verlet leapfrog's
-# spurious mode grows under a term that diffuses, and this flow is viscosity-dominated.
-integrator:
-  euler_every: 1
+# spurious mode grows under a term that diffuses, and this flow is viscosity-dominated (integrator
+# verlet_euler1 above; integrator=symplectic needs no resets).
 
 geometry:
   length: 1.0e-3

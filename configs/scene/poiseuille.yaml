@@ -5,6 +5,7 @@
 # F L^2 / (8 nu) = 2.5e-5 m/s. Frames every 0.0225 s fall on the reference times 0.0225, 0.045, 0.1125
 # and 0.225 s of the series solution (validation poiseuille_profile).
 defaults:
+  - override /integrator: verlet_euler1
   - override /geometry: periodic_channel
   - override /excitation: none
   - override /viscosity: laminar
@@ -14,8 +15,7 @@ defaults:
 # scenes never notice but this viscosity-dominated flow (Re = 0.025) does: with the default euler_every
 # = 40 the velocity grew from 1e-6 to 0.1 m/s within 0.02 s (measured, dx = L/20). The time step is the
 # viscous limit 0.125 h^2 / nu here (c0 dt / h = 0.002), so forward Euler is stable for the sound waves too.
-integrator:
-  euler_every: 1
+# Hence the integrator verlet_euler1 above; integrator=symplectic has no spurious mode and needs no resets.
 
 geometry:
   length: 1.0e-3

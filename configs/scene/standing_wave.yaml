@@ -11,6 +11,7 @@
 # a = 5 mm: a/d = 0.05 (linear), 2 dx at the default dx = 2.5 mm (40 x 40 water particles), and a
 # multiple of dx at dx = 2.5, 1.667, 1.25 mm, so the laid-out columns hold the prescribed surface.
 defaults:
+  - override /integrator: verlet_euler5
   - override /geometry: rectangular_tank
   - override /excitation: none
   - override /viscosity: laminar
@@ -25,9 +26,8 @@ viscosity:
 # acoustic, 6e-5 s against the viscous limit 2.3e-4 s). The Euler step that resets it every 40 steps
 # (the default) comes too late at nu = 5e-3 m^2/s: flat water at rest reached 1.8 m/s within 0.1 s and
 # the wave run tripped the guard at 0.2 s (traditional) and 0.4 s (improved). Every 5 steps: quiet, and
-# the gauges over 0.15 s agree with euler_every = 1 and 2 to 0.1 mm (measured, dx = 2.5 mm).
-integrator:
-  euler_every: 5
+# the gauges over 0.15 s agree with euler_every = 1 and 2 to 0.1 mm (measured, dx = 2.5 mm). Hence the
+# integrator verlet_euler5 above; integrator=symplectic has no spurious mode and needs no resets.
 
 # as in still_tank: the square start lattice is quiet at h = 1.2 dx
 kernel:
