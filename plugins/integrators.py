@@ -214,7 +214,13 @@ class Symplectic(AdaptiveStep):
     The density update is the (1,1) Pade form of rho^n exp(-eps) (DualSPHysics). Unlike the Verlet
     leapfrog, the scheme has no spurious second solution: it needs no Euler resets, and a diffusive term
     (laminar viscosity, density diffusion) read at the current state is stable for lam dt <= 2 (explicit
-    midpoint), where the leapfrog is unstable for any lam > 0. Every stage before the integrator (wall
+    midpoint), where the leapfrog is unstable for any lam > 0. For the sound wave's rho-v coupling, whose
+    two rates both come from the half step, it is the explicit midpoint rule too, which amplifies an
+    undamped mode by sqrt(1 + z^4 / 4) per step (z = omega dt; a pure leapfrog is neutral there, Verlet's
+    Euler step every 40 steps is not): the
+    artificial viscosity has to take that out, and the scheme tolerates less than Verlet's Courant number
+    (measured: the traditional dam break at cfl 0.6 stopped on the energy guard, Verlet's ran through;
+    README, Accuracy against cost). Every stage before the integrator (wall
     motion, neighbour search, the correction passes, EOS, boundary update, forces) runs twice per step,
     the second time at t^n + dt/2: a step costs about two Verlet steps. Time step as Verlet's
     (REFERENCE.md section 2), from |v| and |a| after the corrector.

@@ -196,6 +196,20 @@ LONG_FAILS = {
     # fill: 0.97-1.03 rho0, 858 pairs at most). Diffusing with the cdsbt dummies as well had not helped.
     ("case1_baffle", "traditional_diffusion"): "a fluid particle enters the 2-row baffle plate at t = 0.38 s "
                                                "(dx = 4 mm), as without diffusion",
+    # Session 26, the symplectic integrator (two force evaluations per step), one run each on one thread:
+    # the improved method lost two of five, where with Verlet it loses one (case 1 at 0.3 rad) and holds
+    # the low fill. Case 1 at 0.3 rad: a particle thrown off the floor at 6.3 m/s expanded to 0.66 rho0
+    # at t = 3.17 s (211 pairs closer than 0.05 dx at most, fewer than Verlet's); low fill: a particle at
+    # the floor compressed to 1.31 rho0 at t = 3.20 s (329 pairs; Verlet's run holds 715). The scheme's
+    # sound-wave coupling is the explicit midpoint rule, which amplifies what the viscosity does not damp
+    # (plugins/integrators.py, Symplectic).
+    ("case1_theta0.3", "improved_symplectic"): "a spray particle expands to 0.66 rho0 (session 26: t = 3.17 s, "
+                                               "dx = 5 mm)",
+    ("low_fill_0.1", "improved_symplectic"): "a particle at the floor compresses to 1.31 rho0 (session 26: "
+                                             "t = 3.20 s)",
+    # and traditional SPH with it held the four it holds with Verlet and let a particle into the plate
+    ("case1_baffle", "traditional_symplectic"): "a fluid particle enters the 2-row baffle plate at t = 0.47 s "
+                                                "(dx = 4 mm), as with Verlet",
     # Session 22, particle shifting without the spray floor: case2, case1_baffle and low_fill stable; the dam
     # break failed in 2 of 3 runs (cfl 0.19 / 0.2) as the improved wall did before the approach contact
     # term: a spray particle with 2-3 fluid neighbours hits the roof at 9 m/s, bounces off at 7 m/s and
@@ -216,6 +230,9 @@ LONG_METHODS["improved_shifting"] = ["method=improved_shifting"]
 # density diffusion (correction 'diffusion', delta-SPH, not in the paper) added to either method, since session 25
 LONG_METHODS["traditional_diffusion"] = ["method=traditional", "correction=[diffusion]"]
 LONG_METHODS["improved_diffusion"] = ["method=improved", "correction=[kgc,mls,diffusion]"]
+# the symplectic integrator (two force evaluations per step, plugins/integrators.py) with either method, since session 26
+LONG_METHODS["traditional_symplectic"] = ["method=traditional", "integrator=symplectic"]
+LONG_METHODS["improved_symplectic"] = ["method=improved", "integrator=symplectic"]
 # the same run as test_shifting_preset_holds_the_spread_...[case1_theta0.3-cfl0.2], which asserts more of it
 LONG_RUNS = [(case, method) for case in LONG for method in LONG_METHODS
              if (case, method) != ("case1_theta0.3", "improved_shifting")]
