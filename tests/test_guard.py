@@ -10,12 +10,15 @@ from sphframe.guard import SimulationError
 from sphframe.simulation import Simulation
 
 
-def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path) -> None:
-    """dt = 2 ms is about 10x the acoustic CFL limit 0.2 h / c0 = 0.13 ms: the density explodes."""
+@pytest.mark.parametrize("integrator", ["verlet", "symplectic"])
+def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path, integrator: str) -> None:
+    """dt = 2 ms is about 10x the acoustic CFL limit 0.2 h / c0 = 0.13 ms: the density explodes. With the
+    symplectic integrator the guard replays the step's plan (Simulation.step_plan), the stages before the
+    integrator twice, and names one of its stages."""
     from sphframe import runner
 
-    cfg = config("scene=still_tank", "integrator.dt_fixed=0.002", "run.t_end=1.0", "run.output_dt=0.004",
-                 "run.guard_every=5", "run.progress=false")
+    cfg = config("scene=still_tank", f"integrator={integrator}", "integrator.dt_fixed=0.002", "run.t_end=1.0",
+                 "run.output_dt=0.004", "run.guard_every=5", "run.progress=false")
     with pytest.raises(SimulationError) as info:
         runner.run(cfg, str(tmp_path), log=lambda s: None)
     msg = str(info.value)
@@ -24,6 +27,8 @@ def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path
                  "The last good state (t = ", f"is the final frame of {tmp_path}/sim.nc"):
         assert part in msg, part
     assert any(check in msg for check in ("density out of band", "not finite", "outside the tank"))
+    stage = msg.split("after stage '")[1].split("'")[0]
+    assert stage in {"neighbour_search", "eos", "forces", "predict", "integrate"}
     ds = xr.open_dataset(tmp_path / "sim.nc")
     assert ds.attrs["status"].startswith("stopped: stability guard")
     last = ds.isel(time=-1)
