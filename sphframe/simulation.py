@@ -32,6 +32,12 @@ FRAMES = ("inertial", "tank")
 ONCE_PER_STEP = ("tank_loads",)
 
 
+def repeated_at_half_step(stages: list[Stage]) -> list[Stage]:
+    """Of the stages before the predictor, those a two-evaluation integrator runs again at t + dt/2:
+    every-step ones (not the every-N density re-initialisation), all but ONCE_PER_STEP."""
+    return [s for s in stages if s.schedule == "step" and s.name not in ONCE_PER_STEP]
+
+
 @dataclass
 class Derived:
     """Quantities derived from the config for this run's dx."""
@@ -651,7 +657,7 @@ class Simulation:
                 step_start[0] = st.t
                 st.t += 0.5 * st.dt
 
-            again = [s.name for s in g.stages if s.schedule == "step" and s.name not in ONCE_PER_STEP]
+            again = [s.name for s in repeated_at_half_step(g.stages)]
             g.add(Stage("predict", predict, ("x", "y", "u", "v", "rho", "ax", "ay", "drho", "dt"),
                         ("x", "y", "u", "v", "rho", "t") + levels,
                         f"integrator {integ.name!r} takes two force evaluations per step: half step to "
@@ -812,9 +818,8 @@ class Simulation:
         if "predict" not in names:
             return stages
         k = names.index("predict")
-        again = [s for s in stages[:k] if s.schedule == "step" and s.name not in ONCE_PER_STEP]
         wrap = [s for s in stages if s.name == "periodic_wrap"]
-        return stages[:k + 1] + wrap + again + stages[k + 1:]
+        return stages[:k + 1] + wrap + repeated_at_half_step(stages[:k]) + stages[k + 1:]
 
     def _guard_tripped(self, found: Any) -> None:
         """Find the stage that went wrong, put back the last good state, write it, stop."""
@@ -846,10 +851,12 @@ class Simulation:
         for s in g.by_schedule("every"):
             s.run()
         integ = self.plugins["integrator"]
-        # a zero step on copies compiles the update kernel and fills the |v|, |a| maxima for the first dt
+        # a zero step on copies compiles the update (and predict) kernels and fills the |v|, |a| maxima
+        # for the first dt (a zero half step leaves the copies' state as it is)
+        scratch = {k: v.copy() for k, v in f.items()}
         if integ.evaluations == 2:
-            integ.predict({k: v.copy() for k, v in f.items()}, 0.0, 0.0)
-        integ.update({k: v.copy() for k, v in f.items()}, 1, 0.0, 0.0)
+            integ.predict(scratch, 0.0, 0.0)
+        integ.update(scratch, 1, 0.0, 0.0)
         st.dt = integ.next_dt(self.derived.h, self.derived.c0, self.derived.nu_eff)
         if g.has("probes") and first_sample:
             g.get("probes").run()
