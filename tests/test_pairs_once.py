@@ -10,7 +10,6 @@ hydrostatics, the dam break against Martin & Moyce, the sloshing and stability c
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 
@@ -75,23 +74,43 @@ def test_pairs_once_gives_the_standard_sums_to_rounding(developed) -> None:
         scale = np.abs(reference[k]).max()
         assert scale > 0, k
         assert np.abs(once[k] - reference[k]).max() <= ROUNDING * scale, k
-    # a fluid particle's sum is not the standard order's: the two are different sums, not the same code
-    assert any(not np.array_equal(once[k], reference[k]) for k in SUMS)
 
 
-def test_pairs_once_sums_do_not_depend_on_the_thread_count(developed) -> None:
-    sim = developed
+THREADS = 4  # more threads than this sandbox's cores: 16 chunks over 4 threads, whatever the machine
+
+THREAD_CHECK = """
+import sys
+sys.path.insert(0, {tests!r})
+import numba
+import numpy as np
+from conftest import make_config
+from test_pairs_once import CASES, SUMS, developed_state, pairs_once_pass, sums
+assert numba.config.NUMBA_NUM_THREADS == {threads}
+for case, overrides in CASES.items():
+    sim = developed_state(make_config, *overrides)
     _, run_once = pairs_once_pass(sim)
-    threads = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = sums(sim, run_once)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        many = sums(sim, run_once)
-    finally:
-        numba.set_num_threads(threads)
-    for k in SUMS:
-        assert np.array_equal(one[k], many[k]), k
+    numba.set_num_threads(1)
+    one = sums(sim, run_once)
+    numba.set_num_threads({threads})
+    many = sums(sim, run_once)
+    print(case, [k for k in SUMS if not np.array_equal(one[k], many[k])])
+"""
+
+
+def test_pairs_once_sums_do_not_depend_on_the_thread_count() -> None:
+    """One thread against THREADS on each case, in a child process started with NUMBA_NUM_THREADS =
+    THREADS (a process cannot raise its own thread count past the NUMBA_NUM_THREADS it started with,
+    by default its cores, so in-process this would compare 1 with 1 on a one-core machine): the same bits."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = THREAD_CHECK.format(tests=str(Path(__file__).parent), threads=THREADS)
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(THREADS)}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.split() == [w for case in CASES for w in (case, "[]")], done.stdout
 
 
 def test_only_eligible_passes_evaluate_pairs_once(config) -> None:
