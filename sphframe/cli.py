@@ -27,6 +27,7 @@ def compose_config(overrides: list[str]) -> dict[str, Any]:
     """The resolved config for ``overrides``, composed exactly as the ``sphframe`` command does."""
     from hydra import compose, initialize_config_dir
 
+    check_group_choices(list(overrides))
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         cfg = compose("config", overrides=list(overrides))
     out = OmegaConf.to_container(cfg, resolve=True)
@@ -76,8 +77,43 @@ def guarded(action: Callable[[], object]) -> None:
         sys.exit(4)
 
 
+def group_options(group: str) -> list[str]:
+    """The options of config group ``group`` (``configs/<group>/*.yaml``), sorted; [] if it is none."""
+    folder = Path(CONFIG_DIR) / group
+    # hydra's own groups (hydra/launcher, ...) also take the options of installed Hydra plugins
+    own = group.isidentifier() and group != "hydra"
+    return sorted(f.stem for f in folder.glob("*.yaml")) if own and folder.is_dir() else []
+
+
+def check_group_choices(args: list[str]) -> None:
+    """Stop on a config group option that does not exist (``kernel=quintc``) with the key, the value, the
+    options and the closest match, as the registry does for a plugin name, before Hydra composes
+    anything. Plain choices, lists (``correction=[kgc,mls]``) and comma sweeps (``-m kernel=a,b``) are
+    checked; sweep functions, globs and interpolations, and runs with another config search path, are
+    left to Hydra."""
+    import difflib
+    import re
+
+    from sphframe.registry import ConfigError
+
+    if any(a.startswith(("hydra.searchpath", "--config-dir", "-cd", "--config-path", "-cp")) for a in args):
+        return
+    for arg in args:
+        key, eq, value = arg.lstrip("+").partition("=")
+        options = group_options(key) if eq and not arg.startswith(("-", "~")) else []
+        if not options or re.search(r"[()*${}]", value) or value in ("null", "[]"):
+            continue
+        for item in value.strip("[]").split(","):
+            item = item.strip().strip("'\"")
+            if item and item not in options:
+                near = difflib.get_close_matches(item, options, n=1, cutoff=0.0)
+                raise ConfigError(f"{key} = {item!r} is not a {key} config; allowed: {', '.join(options)} "
+                                  f"(configs/{key}/)" + (f"; closest match: {near[0]!r}" if near else ""))
+
+
 def main() -> None:
     """``sphframe [overrides]`` runs; ``sphframe resume DIR`` continues DIR from its last checkpoint."""
+    guarded(lambda: check_group_choices(sys.argv[1:]))
     if len(sys.argv) >= 2 and sys.argv[1] == "resume":
         if len(sys.argv) != 3:
             print("usage: sphframe resume RUN_DIR", file=sys.stderr)

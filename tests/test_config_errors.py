@@ -94,6 +94,50 @@ def test_cli_reports_config_error_and_exits_2(tmp_path) -> None:
     assert not (out / "sim.nc").exists()
 
 
+GROUP_TYPOS = [
+    # (overrides, expected message): a config group option that does not exist, as a newcomer types it
+    (["kernel=quintc"], r"kernel = 'quintc' is not a kernel config; allowed: cubic_spline, quintic_spline, "
+                        r"wendland_c2 \(configs/kernel/\); closest match: 'quintic_spline'"),
+    (["scene=case3"], r"scene = 'case3' is not a scene config; allowed: case1, .*still_tank .*closest match: 'case2'"),
+    (["correction=[kgc,mlss]"], r"correction = 'mlss' is not a correction config; .*closest match: 'mls'"),
+    (["-m", "kernel=cubic_spline,wendland"], r"kernel = 'wendland' .*closest match: 'wendland_c2'"),  # a sweep
+    (["method=improvd"], r"method = 'improvd' is not a method config; allowed: improved, improved_shifting, "
+                         r"traditional \(configs/method/\); closest match: 'improved'"),
+]
+
+
+@pytest.mark.parametrize("overrides,message", GROUP_TYPOS, ids=[" ".join(o) for o, _ in GROUP_TYPOS])
+def test_unknown_group_option_lists_the_options_and_the_closest(overrides, message) -> None:
+    """``kernel=NAME`` is how the README selects a plugin; Hydra's own error for a missing option gives
+    no closest match, so the command checks the choices first (sphframe.cli.check_group_choices)."""
+    from sphframe.cli import check_group_choices, compose_config
+
+    with pytest.raises(ConfigError, match=message):
+        check_group_choices(overrides)
+    with pytest.raises(ConfigError, match=message):
+        compose_config([o for o in overrides if not o.startswith("-")])
+
+
+def test_group_choice_check_leaves_valid_and_foreign_choices_to_hydra() -> None:
+    from sphframe.cli import check_group_choices
+
+    check_group_choices(["kernel=wendland_c2", "correction=[kgc, 'mls']", "correction=[]", "+sweep=resonance",
+                         "-m", "scene=case1,case2", "excitation.period=1.2", "scene.name=mine",
+                         "hydra/launcher=joblib",  # launchers come from installed Hydra plugins too
+                         "kernel=glob(*)", "~excitation.period"])
+    check_group_choices(["hydra.searchpath=[file:///elsewhere]", "kernel=my_kernel"])  # another search path
+
+
+def test_cli_stops_on_an_unknown_group_option_before_hydra(tmp_path) -> None:
+    out = tmp_path / "run"
+    res = subprocess.run([sys.executable, "-m", "sphframe", "kernel=quintc", f"hydra.run.dir={out}"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    assert "sphframe: configuration error: kernel = 'quintc' is not a kernel config" in res.stderr
+    assert "closest match: 'quintic_spline'" in res.stderr
+    assert not out.exists()
+
+
 def test_registry_kinds_and_parameter_declarations() -> None:
     for kind in ("kernel", "boundary", "excitation", "geometry", "eos", "viscosity", "integrator", "probe"):
         assert registry.names(kind), kind
