@@ -88,9 +88,9 @@ def group_options(group: str) -> list[str]:
 def check_group_choices(args: list[str]) -> None:
     """Stop on a config group option that does not exist (``kernel=quintc``) with the key, the value, the
     options and the closest match, as the registry does for a plugin name, before Hydra composes
-    anything. Plain choices, lists (``correction=[kgc,mls]``) and comma sweeps (``-m kernel=a,b``) are
-    checked; sweep functions, globs and interpolations, and runs with another config search path, are
-    left to Hydra."""
+    anything. Plain choices, lists (``correction=[kgc,mls]``, each option once) and comma sweeps
+    (``-m kernel=a,b``) are checked; sweep functions, globs and interpolations, and runs with another
+    config search path, are left to Hydra."""
     import difflib
     import re
 
@@ -103,8 +103,11 @@ def check_group_choices(args: list[str]) -> None:
         options = group_options(key) if eq and not arg.startswith(("-", "~")) else []
         if not options or re.search(r"[()*${}]", value) or value in ("null", "[]"):
             continue
-        for item in value.strip("[]").split(","):
-            item = item.strip().strip("'\"")
+        items = [item.strip().strip("'\"") for item in value.strip("[]").split(",")]
+        twice = sorted({item for item in items if items.count(item) > 1})
+        if value.startswith("[") and twice:
+            raise ConfigError(f"{key} = {value} lists {twice[0]!r} twice; allowed: each {key} once")
+        for item in items:
             if item and item not in options:
                 near = difflib.get_close_matches(item, options, n=1, cutoff=0.0)
                 raise ConfigError(f"{key} = {item!r} is not a {key} config; allowed: {', '.join(options)} "

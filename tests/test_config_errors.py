@@ -101,6 +101,7 @@ GROUP_TYPOS = [
     (["scene=case3"], r"scene = 'case3' is not a scene config; allowed: case1, .*still_tank .*closest match: 'case2'"),
     (["correction=[kgc,mlss]"], r"correction = 'mlss' is not a correction config; .*closest match: 'mls'"),
     (["-m", "kernel=cubic_spline,wendland"], r"kernel = 'wendland' .*closest match: 'wendland_c2'"),  # a sweep
+    (["correction=[kgc,mls,kgc]"], r"correction = \[kgc,mls,kgc\] lists 'kgc' twice; allowed: each correction once"),
     (["method=improvd"], r"method = 'improvd' is not a method config; allowed: improved, improved_shifting, "
                          r"traditional \(configs/method/\); closest match: 'improved'"),
 ]
