@@ -58,26 +58,51 @@ def test_same_config_gives_identical_arrays(config, quiet_run) -> None:
     np.testing.assert_array_equal(da.probe_pressure.values, db.probe_pressure.values)
 
 
-def test_thread_count_does_not_change_the_numbers(config, quiet_run) -> None:
-    """One and two numba threads give bit-identical arrays (improved method: KGC, MLS and the CDSBT
-    dummies included): each pair sum is gathered per particle in a fixed order and every reduction runs
-    over fixed chunks (plugins/integrators.py N_CHUNKS), so the split across threads does not matter."""
-    import numba
+THREADS = 4  # more threads than this sandbox's cores: the child process is started with NUMBA_NUM_THREADS = 4
 
-    before = numba.get_num_threads()
-    runs = {}
-    try:
-        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-            cfg = config("scene=dam_break", "method=improved", "run.dx=0.05", "run.max_steps=150",
-                         "run.output_dt=0.005", f"run.threads={threads}")
-            _, out = quiet_run(cfg, f"threads{threads}")
-            runs[threads] = xr.open_dataset(f"{out}/sim.nc")
-    finally:
-        numba.set_num_threads(before)
-    one, many = runs[1], runs[max(runs)]
-    assert one.sizes["time"] > 5
-    for name in ("x", "y", "u", "v", "p", "rho", "time"):
-        np.testing.assert_array_equal(one[name].values, many[name].values)
+THREAD_DIGESTS = """
+import hashlib, sys, tempfile
+import numba
+import xarray as xr
+from sphframe import runner
+from sphframe.cli import compose_config
+assert numba.config.NUMBA_NUM_THREADS == {threads}
+for method in ("improved", "traditional"):
+    for threads in (1, {threads}):
+        out = tempfile.mkdtemp()
+        cfg = compose_config(["scene=dam_break", f"method={{method}}", "run.dx=0.05", "run.max_steps=150",
+                              "run.output_dt=0.005", "run.progress=false", f"run.threads={{threads}}"])
+        runner.run(cfg, out, log=lambda s: None)
+        with xr.open_dataset(out + "/sim.nc") as ds:
+            assert ds.attrs["numba_threads"] == threads, ds.attrs["numba_threads"]
+            digest = hashlib.sha256()
+            for name in ("x", "y", "u", "v", "p", "rho", "time", "probe_pressure"):
+                digest.update(name.encode() + ds[name].values.tobytes())
+            print(method, threads, ds.sizes["time"], digest.hexdigest())
+"""
+
+
+def test_thread_count_does_not_change_the_numbers() -> None:
+    """One and four numba threads give bit-identical frames and probe series, improved (KGC, MLS and the
+    CDSBT dummies) and traditional (each pair once, sphframe/pairs_once.py): each pair sum is gathered per
+    particle in a fixed order or summed over fixed chunks, and every reduction runs over fixed chunks
+    (plugins/integrators.py N_CHUNKS), so the split across threads does not matter. In a child process
+    started with NUMBA_NUM_THREADS = 4: a process cannot raise its thread count past the NUMBA_NUM_THREADS
+    it started with (by default its cores), so this compares two thread counts on any machine."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(THREADS)}
+    done = subprocess.run([sys.executable, "-c", THREAD_DIGESTS.format(threads=THREADS)], env=env,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = [line.split() for line in done.stdout.strip().splitlines()]
+    assert [(m, int(t)) for m, t, _, _ in rows] == [("improved", 1), ("improved", THREADS),
+                                                     ("traditional", 1), ("traditional", THREADS)], rows
+    assert all(int(frames) > 5 for _, _, frames, _ in rows), rows
+    for one, many in (rows[0:2], rows[2:4]):
+        assert one[3] == many[3], (one, many)
 
 
 STATE_DIGEST = """
