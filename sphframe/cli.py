@@ -91,10 +91,9 @@ def check_group_choices(args: list[str]) -> None:
     anything. Plain choices, lists (``correction=[kgc,mls]``, each option once) and comma sweeps
     (``-m kernel=a,b``) are checked; sweep functions, globs and interpolations, and runs with another
     config search path, are left to Hydra."""
-    import difflib
     import re
 
-    from sphframe.registry import ConfigError
+    from sphframe.registry import ConfigError, closest_match
 
     if any(a.startswith(("hydra.searchpath", "--config-dir", "-cd", "--config-path", "-cp")) for a in args):
         return
@@ -109,9 +108,8 @@ def check_group_choices(args: list[str]) -> None:
             raise ConfigError(f"{key} = {value} lists {twice[0]!r} twice; allowed: each {key} once")
         for item in items:
             if item and item not in options:
-                near = difflib.get_close_matches(item, options, n=1, cutoff=0.0)
                 raise ConfigError(f"{key} = {item!r} is not a {key} config; allowed: {', '.join(options)} "
-                                  f"(configs/{key}/)" + (f"; closest match: {near[0]!r}" if near else ""))
+                                  f"(configs/{key}/){closest_match(item, options)}")
 
 
 def main() -> None:

@@ -200,6 +200,12 @@ def names(kind: str) -> list[str]:
     return sorted(_REGISTRY[kind])
 
 
+def closest_match(name: str, options: Iterable[str]) -> str:
+    """``"; closest match: 'X'"`` for the option nearest ``name`` (difflib), for an error message."""
+    near = difflib.get_close_matches(str(name), list(options), n=1, cutoff=0.0)
+    return f"; closest match: {near[0]!r}" if near else ""
+
+
 def get(kind: str, name: str, key: str | None = None) -> type[Plugin]:
     """Look up a plugin class; unknown names raise with the registered names and the closest match."""
     load_plugins()
@@ -207,11 +213,9 @@ def get(kind: str, name: str, key: str | None = None) -> type[Plugin]:
         raise ConfigError(f"unknown plugin kind {kind!r}; kinds are {', '.join(KINDS)}")
     table = _REGISTRY[kind]
     if name not in table:
-        near = difflib.get_close_matches(str(name), table, n=1, cutoff=0.0)
-        hint = f"; closest match: {near[0]!r}" if near else ""
         raise UnknownPluginError(
             f"{key or kind} = {name!r} is not a registered {kind}; "
-            f"registered: {', '.join(sorted(table))}{hint}"
+            f"registered: {', '.join(sorted(table))}{closest_match(name, table)}"
         )
     return table[name]
 
