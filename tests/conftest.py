@@ -55,6 +55,18 @@ def run_scene(out: str | os.PathLike, *overrides: str):
     return sim, xr.open_dataset(Path(out) / "sim.nc")
 
 
+def run_python(code: str, *args: str, env: dict[str, str] | None = None, timeout: float = 600) -> str:
+    """Run ``python -c code args`` in a fresh process with ``env`` on top of this one's environment;
+    asserts that it exits 0 (with its stderr's end) and returns its stdout."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", code, *args], env={**os.environ, **(env or {})},
+                          capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
 def run_force_pass(sim) -> None:
     """Neighbour search (which sorts the particles into their cells), EOS and the fused force pass of
     ``sim``, once, without stepping: every term's accumulators are filled for the current positions."""

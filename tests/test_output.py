@@ -89,15 +89,10 @@ def test_thread_count_does_not_change_the_numbers() -> None:
     (plugins/integrators.py N_CHUNKS), so the split across threads does not matter. In a child process
     started with NUMBA_NUM_THREADS = 4: a process cannot raise its thread count past the NUMBA_NUM_THREADS
     it started with (by default its cores), so this compares two thread counts on any machine."""
-    import os
-    import subprocess
-    import sys
+    from conftest import run_python
 
-    env = {**os.environ, "NUMBA_NUM_THREADS": str(THREADS)}
-    done = subprocess.run([sys.executable, "-c", THREAD_DIGESTS.format(threads=THREADS)], env=env,
-                          capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, done.stderr[-3000:]
-    rows = [line.split() for line in done.stdout.strip().splitlines()]
+    out = run_python(THREAD_DIGESTS.format(threads=THREADS), env={"NUMBA_NUM_THREADS": str(THREADS)}, timeout=900)
+    rows = [line.split() for line in out.strip().splitlines()]
     assert [(m, int(t)) for m, t, _, _ in rows] == [("improved", 1), ("improved", THREADS),
                                                      ("traditional", 1), ("traditional", THREADS)], rows
     assert all(int(frames) > 5 for _, _, frames, _ in rows), rows
@@ -126,18 +121,11 @@ def test_compiled_and_cache_loaded_kernels_give_identical_numbers(tmp_path) -> N
     gives this code's digest when compiled and another one when loaded from numba's cache (this test
     fails on it; u differed by 4e-8 relative after 0.4 s of dam break). Each run is a fresh process;
     both share caches under tmp_path that start empty."""
-    import os
-    import subprocess
-    import sys
+    from conftest import run_python
 
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), SPHFRAME_CACHE_DIR=str(tmp_path / "modules"))
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "SPHFRAME_CACHE_DIR": str(tmp_path / "modules")}
     args = ["scene=dam_break", "method=improved", "run.dx=0.05", "run.max_steps=150", "run.progress=false"]
-    digests = []
-    for _ in range(2):
-        res = subprocess.run([sys.executable, "-c", STATE_DIGEST, *args], env=env, capture_output=True,
-                             text=True, timeout=600)
-        assert res.returncode == 0, res.stderr[-3000:]
-        digests.append(res.stdout.split()[-2:])
+    digests = [run_python(STATE_DIGEST, *args, env=env).split()[-2:] for _ in range(2)]
     assert any((tmp_path / "numba").rglob("*.nbi")), "the first run wrote no numba cache"
     assert digests[0][0] == "150"
     assert digests[0] == digests[1]

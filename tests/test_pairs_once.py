@@ -101,16 +101,13 @@ def test_pairs_once_sums_do_not_depend_on_the_thread_count() -> None:
     """One thread against THREADS on each case, in a child process started with NUMBA_NUM_THREADS =
     THREADS (a process cannot raise its own thread count past the NUMBA_NUM_THREADS it started with,
     by default its cores, so in-process this would compare 1 with 1 on a one-core machine): the same bits."""
-    import os
-    import subprocess
-    import sys
     from pathlib import Path
 
-    code = THREAD_CHECK.format(tests=str(Path(__file__).parent), threads=THREADS)
-    env = {**os.environ, "NUMBA_NUM_THREADS": str(THREADS)}
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert done.stdout.split() == [w for case in CASES for w in (case, "[]")], done.stdout
+    from conftest import run_python
+
+    out = run_python(THREAD_CHECK.format(tests=str(Path(__file__).parent), threads=THREADS),
+                     env={"NUMBA_NUM_THREADS": str(THREADS)})
+    assert out.split() == [w for case in CASES for w in (case, "[]")], out
 
 
 def test_only_eligible_passes_evaluate_pairs_once(config) -> None:
