@@ -113,7 +113,13 @@ def check_group_choices(args: list[str]) -> None:
 
 
 def main() -> None:
-    """``sphframe [overrides]`` runs; ``sphframe resume DIR`` continues DIR from its last checkpoint."""
+    """``sphframe [overrides]`` runs; ``sphframe resume DIR`` continues DIR from its last checkpoint;
+    ``sphframe plugins [KIND | KIND/NAME ...]`` lists the registered plugins with their parameters."""
+    if len(sys.argv) >= 2 and sys.argv[1] == "plugins":
+        from sphframe import registry
+
+        guarded(lambda: print(registry.describe(sys.argv[2:])))
+        return
     guarded(lambda: check_group_choices(sys.argv[1:]))
     if len(sys.argv) >= 2 and sys.argv[1] == "resume":
         if len(sys.argv) != 3:

@@ -30,11 +30,15 @@ def offset_polygon(poly: np.ndarray, dist: float) -> np.ndarray:
 
 
 def signed_distance_inside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """For a convex polygon: min over edges of the distance inside the edge's line (negative outside)."""
+    """For a convex polygon: min over edges k of the distance inside the edge's line,
+    -(p - v_k) . n_k (negative outside). One edge at a time, so the set-up holds a few arrays of the
+    points' length, not one of (points x edges x 2)."""
     n = outward_normals(poly)
-    # distance inside edge k = -(p - v_k) . n_k
-    d = -((pts[:, None, :] - poly[None, :, :]) * n[None, :, :]).sum(axis=2)
-    return d.min(axis=1)
+    x, y = pts[:, 0], pts[:, 1]
+    d = np.full(len(pts), np.inf)
+    for (vx, vy), (nx, ny) in zip(poly, n):
+        np.minimum(d, -((x - vx) * nx + (y - vy) * ny), out=d)
+    return d
 
 
 def sample_edges(poly: np.ndarray, dx: float, skip: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:

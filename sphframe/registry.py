@@ -151,9 +151,10 @@ class Plugin:
 
     @classmethod
     def describe(cls) -> str:
-        """One block of text: name, first docstring line and the parameter table."""
-        doc = (cls.__doc__ or "").strip().splitlines()
-        lines = [f"{cls.kind}/{cls.name}: {doc[0] if doc else ''}"]
+        """One block of text: ``kind/name``, the docstring's first paragraph (its formula and source) and
+        one line per parameter: name, default, what is allowed, description."""
+        summary = " ".join((cls.__doc__ or "").strip().split("\n\n")[0].split())
+        lines = [f"{cls.kind}/{cls.name}: {summary}"]
         for p in cls.params:
             lines.append(f"  {p.name} = {p.default!r}  [{p.allowed()}]  {p.description}")
         return "\n".join(lines)
@@ -204,6 +205,22 @@ def closest_match(name: str, options: Iterable[str]) -> str:
     """``"; closest match: 'X'"`` for the option nearest ``name`` (difflib), for an error message."""
     near = difflib.get_close_matches(str(name), list(options), n=1, cutoff=0.0)
     return f"; closest match: {near[0]!r}" if near else ""
+
+
+def describe(selectors: Sequence[str] = ()) -> str:
+    """Every registered plugin of the kinds ``selectors`` names (``kernel``) or the one plugin it names
+    (``kernel/wendland_c2``), each as ``Plugin.describe`` gives it, blocks apart by a blank line; no
+    selector: every kind. A kind or name that is not registered raises with the allowed ones."""
+    load_plugins()
+    blocks = []
+    for selector in selectors or KINDS:
+        kind, _, name = selector.partition("/")
+        if kind not in _REGISTRY:
+            raise ConfigError(f"plugin kind {kind!r} is not known; allowed: {', '.join(KINDS)}"
+                              f"{closest_match(kind, KINDS)}")
+        for plugin in [name] if name else names(kind):
+            blocks.append(get(kind, plugin).describe())
+    return "\n\n".join(blocks)
 
 
 def get(kind: str, name: str, key: str | None = None) -> type[Plugin]:

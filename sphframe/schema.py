@@ -6,6 +6,7 @@ declarations below. Every error names the key, the value and what is allowed.
 """
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
@@ -100,6 +101,74 @@ def check_resolution(dx: float, depth: float, width: float) -> None:
             f"run.dx = {dx} is too coarse: the tank width {width:.4g} m gives {width / dx:.1f} particles; "
             f"allowed: run.dx <= {width / MIN_CELLS_WIDTH:.4g} m"
         )
+
+
+# Memory a run needs, from sphframe-bench --scaling (docs/speed.md: 806-934 B held per particle from 10k to
+# 1M particles) and the set-up's lattice over the tank's bounding box (57-131 B per lattice point, measured
+# in session 31 on case 1 and the dam break); each rounded up.
+BYTES_PER_PARTICLE = 1000.0
+BYTES_PER_LATTICE_POINT = 150.0
+WALL_LAYERS_BOUND = 4
+
+
+def available_memory_bytes() -> float | None:
+    """Memory this process may still take: MemAvailable of /proc/meminfo, or less where a cgroup (v2)
+    limit leaves less; None where neither can be read (no check then)."""
+    found = []
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    found.append(float(line.split()[1]) * 1024.0)
+    except OSError:
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            limit = f.read().strip()
+        with open("/sys/fs/cgroup/memory.current") as f:
+            used = float(f.read().strip())
+        if limit.isdigit():
+            found.append(float(limit) - used)
+    except (OSError, ValueError):
+        pass
+    return min(found) if found else None
+
+
+def memory_estimate(dx: float, fluid_area: float, box_width: float, box_height: float) -> tuple[float, float]:
+    """(particles, bytes) a run at spacing ``dx`` needs, from above: the fluid region fluid_area / dx^2
+    plus WALL_LAYERS_BOUND wall layers round the tank's bounding box, at BYTES_PER_PARTICLE each, plus the
+    set-up's lattice of (box_width / dx) x (box_height / dx) points at BYTES_PER_LATTICE_POINT."""
+    particles = fluid_area / dx**2 + WALL_LAYERS_BOUND * 2.0 * (box_width + box_height) / dx
+    return particles, particles * BYTES_PER_PARTICLE + box_width * box_height / dx**2 * BYTES_PER_LATTICE_POINT
+
+
+def gigabytes(n: float) -> str:
+    """``n`` bytes as '24.8 GB' or '1 460 GB'."""
+    gb = n / 1e9
+    return f"{gb:.3g} GB" if gb < 1000 else f"{gb:,.0f} GB".replace(",", " ")
+
+
+def check_memory(dx: float, fluid_area: float, box_width: float, box_height: float,
+                 available: float | None = None) -> None:
+    """dx must not be so fine that the run cannot fit in memory: stop before any particle is laid, with
+    the estimate, the memory available and the finest dx that fits (memory_estimate)."""
+    available = available_memory_bytes() if available is None else available
+    if available is None:
+        return
+    particles, need = memory_estimate(dx, fluid_area, box_width, box_height)
+    if need <= available:
+        return
+    # finest dx that fits: a / dx^2 + b / dx = available, a quadratic in 1/dx
+    a = fluid_area * BYTES_PER_PARTICLE + box_width * box_height * BYTES_PER_LATTICE_POINT
+    b = WALL_LAYERS_BOUND * 2.0 * (box_width + box_height) * BYTES_PER_PARTICLE
+    finest = 2.0 * a / (-b + math.sqrt(b * b + 4.0 * a * available))
+    scale = 10.0 ** (1 - math.floor(math.log10(finest)))  # two significant digits, rounded up
+    finest = math.ceil(finest * scale) / scale
+    raise ConfigError(
+        f"run.dx = {dx} is too fine for this machine's memory: a {box_width:.4g} m x {box_height:.4g} m tank at "
+        f"this dx needs about {particles:.2g} particles and {gigabytes(need)}, with {gigabytes(available)} "
+        f"available; allowed: run.dx >= {finest:.2g} m here"
+    )
 
 
 def check_output_dir(path: str) -> None:

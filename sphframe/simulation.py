@@ -22,7 +22,7 @@ from sphframe.lattice import fluid_lattice
 from sphframe.neighbours import CELL_REACH, CellGrid, NeighbourList, neighbour_list_size, slide_walls, wrap_x
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient, TankFrameForces
 from sphframe.registry import ConfigError
-from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_resolution
+from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_memory, check_resolution
 from sphframe.state import WALL_DUMMY, ParticleState, make_state
 
 PLUGIN_GROUPS = ("kernel", "eos", "viscosity", "integrator", "boundary", "excitation", "geometry")
@@ -155,6 +155,8 @@ class Simulation:
             raise ConfigError(f"scene.column_width = {self.scene['column_width']} is wider than the tank; "
                               f"allowed: 0 <= scene.column_width <= geometry.width = {geom.width}")
         check_resolution(dx, depth, width)
+        box = poly.max(axis=0) - poly.min(axis=0)
+        check_memory(dx, (depth + self.scene["initial_wave_amplitude"] + dx) * width, float(box[0]), float(box[1]))
         self._check_initial_wave(geom, dx, depth)
         kernel = self.plugins["kernel"]
         h = kernel.h(dx)

@@ -1,6 +1,7 @@
 """Wrong configs stop before any compute, with the key, the value and what is allowed."""
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 
@@ -148,6 +149,31 @@ def test_registry_kinds_and_parameter_declarations() -> None:
     assert p.description
 
 
+def test_plugins_command_lists_every_plugin_with_its_parameters() -> None:
+    """``sphframe plugins [KIND | KIND/NAME]`` prints the registry (as SPlisHSPlasH lists its methods): each
+    plugin with its docstring's first paragraph and one line per parameter with default, bounds and
+    description; a kind or name that is not registered exits 2 with the allowed ones."""
+    text = registry.describe()
+    for kind in registry.KINDS:
+        for name in registry.names(kind):
+            cls = registry.get(kind, name)
+            block = text.split(f"{kind}/{name}: ", 1)[1].split("\n\n", 1)[0]
+            for p in cls.params:
+                assert f"  {p.name} = {p.default!r}  [{p.allowed()}]  {p.description}" in block, (kind, name, p.name)
+    res = subprocess.run([sys.executable, "-m", "sphframe", "plugins", "kernel/wendland_c2", "eos"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith("kernel/wendland_c2: Wendland C2, support 2h (Wendland 1995")
+    assert "  h_factor = 1.3  [float with 1.0 <= h_factor <= 2.5]  smoothing length h in units of dx" in res.stdout
+    assert "\n\neos/tait: Tait equation" in res.stdout and "kernel/cubic_spline" not in res.stdout
+    for args, message in [(["kernl"], "plugin kind 'kernl' is not known; allowed: kernel, correction, "),
+                          (["kernel/quintc"], "kernel = 'quintc' is not a registered kernel; registered: "
+                                              "cubic_spline, quintic_spline, wendland_c2; closest match: 'quintic_spline'")]:
+        res = subprocess.run([sys.executable, "-m", "sphframe", "plugins", *args], capture_output=True, text=True,
+                             timeout=120)
+        assert res.returncode == 2 and message in res.stderr, res.stderr
+
+
 BAD_INPUTS = [
     # (overrides, expected message): each names the key, the value and what is allowed
     # (bounds worked out by hand: 0.3832 m = 0.389 m - 2 dx at case1's dx = 2.88 mm; 0.05 m = the 0.2 m depth / 4;
@@ -162,6 +188,9 @@ BAD_INPUTS = [
      r"scene.baffles\[0\].height = 0.6 is as tall as the tank .*; allowed: scene.baffles\[0\].height <= 0.3832 m"),
     (["scene=still_tank", "run.dx=0.08"],
      r"run.dx = 0.08 is too coarse: the water depth 0.2 m .*; allowed: run.dx <= 0.05 m"),
+    (["scene=case1", "run.dx=1e-6"],  # 1e11 particles: about 100 000 GB, more than any machine this runs on
+     r"run.dx = 1e-06 is too fine for this machine's memory: a 0.779 m x 0.389 m tank at this dx needs about "
+     r"1e\+11 particles and [0-9 ]+ GB, with .* GB available; allowed: run.dx >= .* m here"),
     (["scene=case1", "excitation.period=-1.5"], r"excitation.period = -1.5 is out of bounds.*0.0 < period"),
     (["scene=case1", "excitation.name=rock"],
      r"excitation.name = 'rock' is not a registered excitation; registered: .*\broll\b.*; closest match: 'roll'"),
@@ -188,6 +217,42 @@ def test_bad_input_stops_before_any_compute(config, tmp_path, overrides, message
     with pytest.raises(ConfigError, match=message):
         runner.run(config(*overrides), str(tmp_path / "run"), log=lambda s: None)
     assert not (tmp_path / "run" / "sim.nc").exists()
+
+
+MEMORY_SCENES = ["case1", "case2", "case1_baffle", "still_tank", "dam_break", "dam_break_buchner", "poiseuille",
+                 "couette", "standing_wave"]
+
+
+@pytest.mark.parametrize("scene", MEMORY_SCENES)
+def test_memory_estimate_bounds_the_particles_a_scene_lays(config, monkeypatch, scene) -> None:
+    """The memory check (schema.check_memory) estimates the particles from above, from the fluid's
+    rectangle and four wall layers round the tank's box, so that it never refuses a run that fits, and
+    by less than 2x (measured at the scenes' default dx: 1.10-1.35x)."""
+    from sphframe import schema
+    from sphframe.simulation import Simulation
+
+    seen = []
+    real = schema.memory_estimate
+    monkeypatch.setattr(schema, "available_memory_bytes", lambda: 1e15)
+    monkeypatch.setattr(schema, "memory_estimate", lambda *args: seen.append(real(*args)) or seen[-1])
+    sim = Simulation.build(config(f"scene={scene}", "run.output=false"))
+    (particles, _), = seen
+    laid = len(sim.state.fields["x"])
+    assert laid <= particles < 2.0 * laid, (scene, particles, laid)
+
+
+def test_memory_check_names_the_finest_dx_that_fits() -> None:
+    """With 1 GB available, the finest dx it allows (two significant digits, rounded up) gives an estimate
+    of at most 1 GB, and the next two-digit dx below it more."""
+    from sphframe import schema
+
+    args = (0.128 * 0.779, 0.779, 0.389)  # case 1: fluid rectangle, tank box (m)
+    with pytest.raises(ConfigError, match=r"allowed: run.dx >= (\S+) m here") as err:
+        schema.check_memory(1e-4, *args, available=1e9)
+    finest = float(str(err.value).rsplit(">= ", 1)[1].split(" m")[0])
+    step = 10.0 ** (math.floor(math.log10(finest)) - 1)
+    assert schema.memory_estimate(finest, *args)[1] <= 1e9 < schema.memory_estimate(finest - step, *args)[1]
+    schema.check_memory(finest, *args, available=1e9)
 
 
 def test_an_output_folder_that_cannot_be_made_stops_before_compute(config, tmp_path) -> None:

@@ -60,6 +60,9 @@ def test_entry_point_plugin_is_registered_and_used(tmp_path, monkeypatch, config
     try:
         registry.reload_entry_points()
         assert "lucy_test" in registry.names("kernel")
+        assert registry.describe(["kernel/lucy_test"]) == (  # what `sphframe plugins kernel/lucy_test` prints
+            "kernel/lucy_test: Lucy (1977) quartic kernel, support h: W = 5/(pi h^2) (1 + 3q)(1 - q)^3.\n"
+            "  h_factor = 2.6  [float with 2.0 <= h_factor <= 4.0]  support radius in units of dx")
         sim = Simulation.build(config("scene=still_tank", "kernel.name=lucy_test", "kernel.h_factor=2.6"))
         assert "from sphframe_lucy import lucy_dwdr as kernel_dwdr" in sim.passes["forces"].source
         assert sim.derived.support == 2.6 * sim.derived.dx
