@@ -320,7 +320,7 @@ class CoupledDynamicBoundary(Boundary):
     ``profile`` = normal measures the force along the wall normal with Monaghan & Kos (1999) weights
     (:func:`normal_repulsive_term`): no weak path, and a particle past the wall line is pushed back. It does
     not stop the pairing of the first fluid row (case 1 at 0.3 rad, dx = 5 mm: 920 pairs closer than
-    0.05 dx at t = 4.6 s against 1 384 with the radial profile; README, Stability suite), so the
+    0.05 dx at t = 4.6 s against 1 384 with the radial profile; docs/stability.md), so the
     paper's radial profile stays the default.
     """
 

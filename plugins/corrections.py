@@ -92,7 +92,7 @@ class KernelGradientCorrection(Correction):
     fluid-fluid pairs (plain with the dummy particles) it still formed 58 by 2.5 s, at the walls.
     The default stays true. With the plain equation the paper's baffle damps case 1 less and far less
     reproducibly (session 19, dx = 5 mm: swing ratio with the baffle against without 0.53-0.78 over
-    three time steps and dx = 4.5 mm, against 0.45-0.48 corrected; README, Stability suite), and the
+    three time steps and dx = 4.5 mm, against 0.45-0.48 corrected; docs/stability.md), and the
     corrected one is the energy-consistent pair of Bonet & Lok. The pairs cost stability: in session 20
     case 1 rolled to 0.3 rad (dx = 5 mm) lost a slow particle through the wall line in 3 of 4 runs (cfl
     0.19 / 0.2 / 0.21, dx 4.5 mm) with the corrected equation, none of 4 with the plain one; the guard's
@@ -125,7 +125,7 @@ class KernelGradientCorrection(Correction):
                 "method=improved_shifting (particle shifting, same equations) or correction.kgc.continuity=false "
                 "(plain continuity) kept the long case 1 at 0.3 rad inside")
         return ("the KGC-corrected continuity equation pairs fluid particles up at the walls in long violent "
-                f"runs, and a pair can cross the wall; {cure} (README, Stability suite)")
+                f"runs, and a pair can cross the wall; {cure} (docs/stability.md)")
 
     def passes(self) -> list[CorrectionPass]:
         return [CorrectionPass("kgc_matrix", [kgc_matrix_term(self.p["det_min"])],
@@ -396,12 +396,12 @@ class ParticleShifting(Correction):
         """Density out of band with shifting and without the spray floor: spray thrown off the water kept
         0.70-0.73 rho0 and stopped 2 of 3 long dam breaks at A = 2 (session 22) and 4 of 15 runs of the
         dam break and case 1 at 0.3 rad at A = 1 (session 23); the spray floor (correction 'spray') held
-        all of those it was tried on (README, Stability suite)."""
+        all of those it was tried on (docs/stability.md)."""
         if check != "density out of band" or "spray" in selected:
             return ""
         return ("with particle shifting, drops thrown off the water kept 0.70 rho0 and left the density band in "
                 "the long dam break and case 1 at 0.3 rad; the spray density floor (correction 'spray', in "
-                "method=improved_shifting) held those runs (README, Stability suite)")
+                "method=improved_shifting) held those runs (docs/stability.md)")
 
     def force_terms(self, d: Derived) -> list[Term]:
         return [concentration_gradient_term("correction 'shifting': concentration gradient grad C and div r "
@@ -466,7 +466,7 @@ class SprayDensityFloor(Correction):
     Fewer than 4 fluid neighbours (the default) is spray only: with h = 1.2 dx a particle inside the
     water has 20 inside its support, one on a flat free surface 12, one where that surface meets a wall
     7, one in a jet one particle thick 4 (lattice counts; wall particles are not counted).
-    Measured (session 23; README, Stability suite): with it method=improved_shifting held the five long
+    Measured (session 23; docs/stability.md): with it method=improved_shifting held the five long
     stability cases and 14 settings of time step and dx around case 1 at 0.3 rad and the dam break;
     without it shifting lost 4 of 15 of those runs at A = 1 and 2 of 3 long dam breaks at A = 2.
     Not part of the paper's method: in method=improved_shifting, or ``correction=[...,spray]``.

@@ -220,7 +220,7 @@ class Symplectic(AdaptiveStep):
     Euler step every 40 steps is not): the
     artificial viscosity has to take that out, and the scheme tolerates less than Verlet's Courant number
     (measured: the traditional dam break at cfl 0.6 stopped on the energy guard, Verlet's ran through;
-    README, Accuracy against cost). Every stage before the integrator (wall
+    docs/accuracy.md). Every stage before the integrator (wall
     motion, neighbour search, the correction passes, EOS, boundary update, forces) runs twice per step,
     the second time at t^n + dt/2: a step costs about two Verlet steps. Time step as Verlet's
     (REFERENCE.md section 2), from |v| and |a| after the corrector.

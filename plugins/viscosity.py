@@ -113,7 +113,7 @@ def artificial_term(alpha: float, c0: float, h: float) -> Term:
     pairs approach, in no order a branch predictor can follow. With the branch, the traditional force
     pass of the 24 000-particle dam break went from 2.2 ms per step on the initial lattice to 4.0-5.0 ms
     after 1 000 steps; without it, from 1.9 to 2.5 ms (sphframe-bench --steps 1500: 5.96 -> 8.47
-    million particle-steps/s; README Speed).
+    million particle-steps/s; docs/speed.md).
     """
     return Term(
         name="artificial_viscosity",

@@ -102,7 +102,7 @@ def time_passes(sim: Any, rounds: int) -> dict[str, dict[str, float]]:
 
     A pass writes only its own outputs from the state it reads, so the calls repeat the same work
     (``tests/test_bench.py``); the recording pass comes before the passes that read its list in every
-    round. Minima of interleaved calls are what survives another tenant on the cores (README, Speed),
+    round. Minima of interleaved calls are what survives another tenant on the cores (docs/speed.md),
     so two passes, or two versions of one, compare within one run."""
     import statistics
 

@@ -18,7 +18,7 @@ standard pass's order, so the two agree to rounding (``tests/test_pairs_once.py`
 
 Measured on the traditional dam break's force pass (24 236 particles, the same state for both passes,
 60-100 interleaved calls, minima), after 400 and 2 500 steps: 0.83x and 0.74x the standard pass's time
-on one thread, 0.89x and 0.81x on two; whole 1 500-step runs 0.81-0.91x (README, Speed).
+on one thread, 0.89x and 0.81x on two; whole 1 500-step runs 0.81-0.91x (docs/speed.md).
 
 Eligible (:func:`pairs_once_eligible`): every pair term has a ``pair_j``; the pass is not periodic,
 records or reads no neighbour list, takes no repulsive (kind 2) particles and no wall load, and runs for

@@ -12,7 +12,7 @@ from sphframe.runner import THREADS_ENV
 
 # The suite runs in two pytest-xdist workers (pyproject.toml addopts): one numba thread each, for the
 # runs in this process and the processes it starts, so two workers never put four threads on two
-# cores (README, Speed: a descheduled thread stalls every parallel kernel call). run.threads = 0 reads
+# cores (docs/speed.md: a descheduled thread stalls every parallel kernel call). run.threads = 0 reads
 # the variable at run time, so setting it after the imports is in time.
 if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ.setdefault(THREADS_ENV, "1")

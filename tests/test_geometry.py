@@ -65,10 +65,10 @@ def test_zero_chamfers_give_the_rectangle() -> None:
 def test_particle_counts_match_the_paper_within_2_percent(config, scene: str) -> None:
     """At the scene's default dx, with the paper's method (one repulsive + two dummy layers).
 
-    Measured here (README, "The paper's sloshing scenes"; water / total): case1 9 409 / 11 498 against the
+    Measured here (docs/sloshing.md; water / total): case1 9 409 / 11 498 against the
     paper's 9 330 / 11 439 (+0.8 % / +0.5 %), case2 19 332 / 21 421 against 19 416 / 21 525 (-0.4 % / -0.5 %).
     2 % and not closer: the paper's figure of the tank is missing, so the section is a reconstruction
-    fitted to these counts (README, same section: Tank), and the lattice rounds the chamfers' sloped walls."""
+    fitted to these counts (docs/sloshing.md: Tank), and the lattice rounds the chamfers' sloped walls."""
     ref = paper_cases()[scene]
     sim = Simulation.build(config(f"scene={scene}", "method=improved"))
     water = sim.state.n_fluid

@@ -175,7 +175,7 @@ def test_a_particle_through_a_wall_names_the_setting_to_try(ready, config) -> No
     assert msg.endswith("Hint: the KGC-corrected continuity equation pairs fluid particles up at the walls in "
                         "long violent runs, and a pair can cross the wall; method=improved_shifting (particle "
                         "shifting, same equations) or correction.kgc.continuity=false (plain continuity) kept "
-                        "the long case 1 at 0.3 rad inside (README, Stability suite)")
+                        "the long case 1 at 0.3 rad inside (docs/stability.md)")
     f = ready.state.fields
     ready.guard.restore()  # the particle back in the tank
     assert ready.guard.find() is None
@@ -194,7 +194,7 @@ def test_a_particle_through_a_wall_names_the_setting_to_try(ready, config) -> No
                                       "run.output=false"))
     shifted.prepare()
     assert _through_the_floor(shifted).endswith("; correction.kgc.continuity=false (plain continuity) kept every "
-                                                "long stability case inside (README, Stability suite)")
+                                                "long stability case inside (docs/stability.md)")
 
 
 def test_an_expanded_particle_with_particle_shifting_names_the_spray_floor(ready, config) -> None:
@@ -214,7 +214,7 @@ def test_an_expanded_particle_with_particle_shifting_names_the_spray_floor(ready
     assert expanded(shifted).endswith("Hint: with particle shifting, drops thrown off the water kept 0.70 rho0 and "
                                       "left the density band in the long dam break and case 1 at 0.3 rad; the "
                                       "spray density floor (correction 'spray', in method=improved_shifting) "
-                                      "held those runs (README, Stability suite)")
+                                      "held those runs (docs/stability.md)")
     assert "spray density floor" not in _through_the_floor(shifted)
     assert "Hint:" not in expanded(build("method=improved_shifting"))
     assert "Hint:" not in expanded(ready)

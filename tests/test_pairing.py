@@ -1,5 +1,5 @@
 """Particle pairing (sphframe/pairing.py), the measure of the improved method's pairs next to the walls
-(README, Stability suite): the count against a brute-force count, per frame of a run's file."""
+(docs/stability.md): the count against a brute-force count, per frame of a run's file."""
 from __future__ import annotations
 
 import numpy as np

@@ -115,8 +115,8 @@ def test_the_baffle_damps_the_sloshing_with_the_preset_at_5_mm(continuity_runs) 
 
 def test_the_preset_s_baffle_damping_does_not_hang_on_the_time_step(continuity_runs) -> None:
     """A 5 % change of the time step moves these impact-driven runs about as much as a rounding-level
-    change does (the probe histories after 0.5 s by about half their standard deviation; README,
-    Stability suite and Speed).
+    change does (the probe histories after 0.5 s by about half their standard deviation;
+    docs/stability.md and docs/speed.md).
     The baffle's swing ratio with the corrected equation moves less than half as much over the three
     steps as the plain equation's. Measured in session 19: corrected 0.453-0.478 (range 0.025), plain
     0.528-0.714 (range 0.186); without the baffle both swing 0.188-0.191 m."""
@@ -137,7 +137,7 @@ def test_the_baffle_damps_less_with_the_plain_continuity_equation(continuity_run
 
 
 def test_particle_shifting_keeps_the_preset_s_baffle_damping(continuity_runs) -> None:
-    """Particle shifting (Lind et al. 2012, Skillen et al. 2013; README, Stability suite) and the spray
+    """Particle shifting (Lind et al. 2012, Skillen et al. 2013; docs/stability.md) and the spray
     floor are there to keep the corrected equation's particles from pairing at the walls and its drops
     inside the density band, not to change the flow: with it the
     baffle damps the sloshing as the preset does (Liu, Zhou & Shao 2014, section 4: ratio below 0.6 at

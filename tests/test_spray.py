@@ -41,7 +41,7 @@ def test_fluid_neighbours_are_counted_inside_the_support(config) -> None:
 
 def test_a_drop_thrown_off_the_water_is_put_back_to_rho0(config) -> None:
     """Two fluid particles lifted 5 dx above the water, 0.1 dx apart and expanded to 0.7 rho0 (the pair of
-    the long runs' density-band stops, README, Stability suite) are spray: after the step both densities
+    the long runs' density-band stops, docs/stability.md) are spray: after the step both densities
     of the Verlet scheme are rho0. A particle in the water at 0.7 rho0 keeps its density (the water's
     tension is left alone), and a compressed drop keeps its compression."""
     sim = still_tank(config)

@@ -175,7 +175,7 @@ LONG_FAILS = {
     # session 13): a slow fluid particle (0.3-0.4 m/s) crosses the wall line in 3 of 4 runs (dx = 5 mm:
     # at t = 2.62 s into the corner of the right chamfer and side wall at cfl 0.2, the floor at 4.10 s at
     # cfl 0.19, complete at 0.21; dx = 4.5 mm: the floor at 3.26 s). With the plain continuity equation
-    # (improved_plain_continuity below) the same case is stable (README, Stability suite), and so is it with
+    # (improved_plain_continuity below) the same case is stable (docs/stability.md), and so is it with
     # particle shifting and the corrected equation (session 21, test_shifting_preset_holds_the_spread_...).
     ("case1_theta0.3", "improved"): "the corrected continuity equation pairs particles at the walls and one "
                                     "crosses the wall line (session 20: t = 2.62 s, dx = 5 mm)",
@@ -276,7 +276,7 @@ def test_shifting_preset_holds_the_spread_of_time_steps_and_resolutions(tmp_path
     at a/50 (2.5 s) stable by every criterion of the suite at every setting of SHIFTING_SPREAD.
     Measured in session 23, one run each, one thread: all 14 stable, density 0.82-1.22 rho0, pairs
     closer than 0.05 dx at most 11 in any frame, against 119-1 384 for case 1 without shifting and 5-17
-    with the plain equation (README, Stability suite). Asserted: stable, and fewer than 30 pairs in every frame, the bound the plain
+    with the plain equation (docs/stability.md). Asserted: stable, and fewer than 30 pairs in every frame, the bound the plain
     equation's pairing test uses."""
     from sphframe.pairing import pairing_series
 
