@@ -182,13 +182,30 @@ def scaling(steps: int, threads: int) -> list[dict[str, Any]]:
     return rows
 
 
+def overheads(rows: list[dict[str, Any]]) -> dict[str, list[float]]:
+    """Per case, its time per particle-step over its traditional baseline's (``baseline``), one ratio
+    per round (the rows' ``round``, 1 when absent), each taken within its round, so that a tenant
+    slowing one round down does not mix into another's ratio. Cases without their baseline in the
+    round are left out."""
+    by_round: dict[int, dict[str, dict[str, Any]]] = {}
+    for r in rows:
+        by_round.setdefault(r.get("round", 1), {})[r["case"]] = r
+    out: dict[str, list[float]] = {}
+    for cases in by_round.values():
+        for name, r in cases.items():
+            base = cases.get(baseline(name))
+            if base is not None and base is not r:
+                out.setdefault(name, []).append(base["particle_steps_per_s"] / r["particle_steps_per_s"])
+    return out
+
+
 def print_table(rows: list[dict[str, Any]]) -> None:
     m = machine()
     print(f"machine: {m['cpu']}, {m['cores']} cores")
-    print(f"{'case':<24} {'particles':>10} {'(fluid+wall)':>16} {'steps':>6} {'seconds':>8} "
+    print(f"{'case':<30} {'particles':>10} {'(fluid+wall)':>16} {'steps':>6} {'seconds':>8} "
           f"{'Mpart-steps/s':>14} {'threads':>7} {'compile+setup s':>16}")
     for r in rows:
-        print(f"{r['case']:<24} {r['particles']:>10} {r['fluid']:>8}+{r['wall']:<7} {r['steps']:>6} "
+        print(f"{r['case']:<30} {r['particles']:>10} {r['fluid']:>8}+{r['wall']:<7} {r['steps']:>6} "
               f"{r['seconds']:>8.2f} {r['particle_steps_per_s'] / 1e6:>14.2f} {r['threads']:>7} "
               f"{r['compile_and_setup_s']:>16.2f}")
 
@@ -204,6 +221,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--passes", action="store_true", help="each generated neighbour pass timed alone, "
                     "interleaved on one state after --steps steps: minimum and median ms per call")
     ap.add_argument("--rounds", type=int, default=40, help="with --passes: calls of each pass (default 40)")
+    ap.add_argument("--repeat", type=int, default=1, help="run the cases this many times, round by round "
+                    "(interleaved), and give each ratio's range over the rounds (default 1)")
     ap.add_argument("--scaling-member", choices=list(SCALING), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.threads > 0:
@@ -237,20 +256,24 @@ def main(argv: list[str] | None = None) -> None:
             else:
                 print_passes(row)
         return
-    rows = [bench_case(c, BENCH_CASES[c], args.steps) for c in args.cases]
+    rows = []
+    for k in range(max(args.repeat, 1)):
+        for c in args.cases:
+            row = bench_case(c, BENCH_CASES[c], args.steps)
+            if args.repeat > 1:
+                row["round"] = k + 1
+            rows.append(row)
+            if args.json:
+                print(json.dumps(row), flush=True)
     if args.json:
-        for r in rows:
-            print(json.dumps(r))
         return
     print_table(rows)
-    by_name = {r["case"]: r for r in rows}
-    print("\noverhead against traditional SPH on the same case and machine (time per particle-step):")
-    for r in rows:
-        base = by_name.get(baseline(r["case"]))
-        if base is not None and base is not r:
-            ratio = base["particle_steps_per_s"] / r["particle_steps_per_s"]
-            print(f"  {r['case']:<24} {ratio:5.2f} x  (particles {r['particles']} vs {base['particles']})")
-    for r in rows:
+    rounds = f", each in its round; range over {args.repeat} rounds" if args.repeat > 1 else ""
+    print(f"\noverhead against traditional SPH on the same case and machine (time per particle-step{rounds}):")
+    for name, ratios in overheads(rows).items():
+        spread = f"{min(ratios):5.2f}-{max(ratios):.2f}" if len(ratios) > 1 else f"{ratios[0]:5.2f}"
+        print(f"  {name:<30} {spread} x")
+    for r in rows[:len(args.cases)]:
         parts = ", ".join(f"{k} {v:.0%}" for k, v in r["stage_fraction"].items())
         print(f"  {r['case']} time per stage: {parts}")
 

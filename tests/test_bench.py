@@ -48,3 +48,29 @@ def test_json_rows_carry_the_issue_keys_and_the_machine(capsys) -> None:
     assert row["case"] == "still_tank" and row["steps"] == 5 and row["cores"] == os.cpu_count()
     assert row["particles"] == row["fluid"] + row["wall"]
     assert row["particle_steps_per_s"] == pytest.approx(row["particles"] * row["steps"] / row["seconds"], rel=1e-9)
+
+
+def test_overheads_pair_each_case_with_its_baseline_in_the_same_round() -> None:
+    """``sphframe-bench --repeat N`` gives each ratio's range over rounds: a case's time per particle-step
+    over its traditional baseline's, both from one round, so that a round slowed by another tenant on the
+    cores (here round 2, everything 2x slower) still gives the same ratio."""
+    from sphframe.bench import overheads
+
+    def row(case: str, rate: float, k: int) -> dict:
+        return {"case": case, "particle_steps_per_s": rate, "round": k}
+
+    rows = [row("dam_break", 3.0, 1), row("dam_break_improved", 1.5, 1), row("dam_break+kgc", 1.2, 1),
+            row("dam_break", 1.5, 2), row("dam_break_improved", 0.75, 2), row("dam_break+kgc", 0.5, 2),
+            row("case1_improved", 1.0, 2)]  # no case1 in the round: left out
+    assert overheads(rows) == {"dam_break_improved": [2.0, 2.0], "dam_break+kgc": [2.5, 3.0]}
+
+
+def test_repeat_runs_the_cases_round_by_round(capsys) -> None:
+    import json
+
+    from sphframe.bench import main
+
+    main(["--json", "--cases", "still_tank", "still_tank_improved", "--steps", "3", "--repeat", "2"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [(r["case"], r["round"]) for r in rows] == [("still_tank", 1), ("still_tank_improved", 1),
+                                                         ("still_tank", 2), ("still_tank_improved", 2)]
