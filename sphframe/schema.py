@@ -112,8 +112,9 @@ WALL_LAYERS_BOUND = 4
 
 
 def available_memory_bytes() -> float | None:
-    """Memory this process may still take: MemAvailable of /proc/meminfo, or less where a cgroup (v2)
-    limit leaves less; None where neither can be read (no check then)."""
+    """Memory a run may take: MemAvailable of /proc/meminfo, or a cgroup (v2) memory limit where that is
+    smaller (the limit itself, not the limit less what the group holds now, part of which is page cache
+    the kernel gives back); None where neither can be read (no check then)."""
     found = []
     try:
         with open("/proc/meminfo") as f:
@@ -125,11 +126,9 @@ def available_memory_bytes() -> float | None:
     try:
         with open("/sys/fs/cgroup/memory.max") as f:
             limit = f.read().strip()
-        with open("/sys/fs/cgroup/memory.current") as f:
-            used = float(f.read().strip())
         if limit.isdigit():
-            found.append(float(limit) - used)
-    except (OSError, ValueError):
+            found.append(float(limit))
+    except OSError:
         pass
     return min(found) if found else None
 
