@@ -195,10 +195,18 @@ def reload_entry_points() -> None:
     load_plugins()
 
 
+def _kind_table(kind: str) -> dict[str, type[Plugin]]:
+    """The registered plugins of ``kind`` by name; a kind that is not known raises with the kinds."""
+    load_plugins()
+    if kind not in _REGISTRY:
+        raise ConfigError(f"plugin kind {kind!r} is not known; allowed: {', '.join(KINDS)}"
+                          f"{closest_match(kind, KINDS)}")
+    return _REGISTRY[kind]
+
+
 def names(kind: str) -> list[str]:
     """Registered plugin names of ``kind``, sorted."""
-    load_plugins()
-    return sorted(_REGISTRY[kind])
+    return sorted(_kind_table(kind))
 
 
 def closest_match(name: str, options: Iterable[str]) -> str:
@@ -211,13 +219,9 @@ def describe(selectors: Sequence[str] = ()) -> str:
     """Every registered plugin of the kinds ``selectors`` names (``kernel``) or the one plugin it names
     (``kernel/wendland_c2``), each as ``Plugin.describe`` gives it, blocks apart by a blank line; no
     selector: every kind. A kind or name that is not registered raises with the allowed ones."""
-    load_plugins()
     blocks = []
     for selector in selectors or KINDS:
         kind, _, name = selector.partition("/")
-        if kind not in _REGISTRY:
-            raise ConfigError(f"plugin kind {kind!r} is not known; allowed: {', '.join(KINDS)}"
-                              f"{closest_match(kind, KINDS)}")
         for plugin in [name] if name else names(kind):
             blocks.append(get(kind, plugin).describe())
     return "\n\n".join(blocks)
@@ -225,10 +229,7 @@ def describe(selectors: Sequence[str] = ()) -> str:
 
 def get(kind: str, name: str, key: str | None = None) -> type[Plugin]:
     """Look up a plugin class; unknown names raise with the registered names and the closest match."""
-    load_plugins()
-    if kind not in _REGISTRY:
-        raise ConfigError(f"unknown plugin kind {kind!r}; kinds are {', '.join(KINDS)}")
-    table = _REGISTRY[kind]
+    table = _kind_table(kind)
     if name not in table:
         raise UnknownPluginError(
             f"{key or kind} = {name!r} is not a registered {kind}; "
