@@ -48,10 +48,11 @@ def baseline(case: str) -> str:
 
 def bench_config(overrides: list[str], steps: int, keep_probes: bool = False) -> dict[str, Any]:
     """The config of one case, stopped after ``steps`` steps, with no output (and no probes or gauges
-    unless ``keep_probes``)."""
+    unless ``keep_probes``), on the bench's thread count (one thread compiles the passes serial:
+    :mod:`sphframe.threads`)."""
     extra = [] if keep_probes else ["scene.probes=[]", "scene.gauges=[]"]
     return compose_config(overrides + extra + ["run.output=false", "run.progress=false", f"run.max_steps={steps}",
-                                               "run.t_end=1000"])
+                                               "run.t_end=1000", f"run.threads={numba.get_num_threads()}"])
 
 
 def bench_case(name: str, overrides: list[str], steps: int, keep_probes: bool = False) -> dict[str, Any]:

@@ -196,7 +196,8 @@ WALL_LOAD_AXIS = ("wl_ox", "wl_oy")  # the point O the torque is taken about, a 
 def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                 skip_repulsive: bool = False, only_kind: int | None = None,
                 periodic_x: bool = False, record_neighbours: bool = False,
-                use_neighbours: bool = False, wall_load: bool = False) -> tuple[str, list[str], list[str]]:
+                use_neighbours: bool = False, wall_load: bool = False,
+                parallel: bool = True) -> tuple[str, list[str], list[str]]:
     """Source of one neighbour pass; returns (source, extra array args, constant names).
 
     ``periodic_x``: minimum-image pairs across x = xmin and x = xmin + period (constant ``period_x``).
@@ -213,7 +214,9 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     ``wall_load``: the pair sums run over wall neighbours j only (the terms' own code, unchanged), so the
     acceleration accumulators hold the walls' share of each fluid particle's acceleration; beside them,
     ``wall_torque[i]`` sums (x_j - O) x (the pair's acceleration) about O = (wl_ox, wl_oy) with the
-    wall particle's position x_j, where the force on the wall acts (:mod:`sphframe.loads`)."""
+    wall particle's position x_j, where the force on the wall acts (:mod:`sphframe.loads`).
+    ``parallel=False``: compiled without numba's parallel transform, ``prange`` then running as
+    ``range`` (:func:`sphframe.threads.serial_loops`)."""
     if periodic_x and (record_neighbours or use_neighbours):
         raise ValueError("neighbour lists are not available in periodic passes")
     if wall_load and (periodic_x or record_neighbours or use_neighbours):
@@ -340,7 +343,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         body.append(f"        {arr}[i] = {a}\n")
     if record_neighbours:
         body.append("    return overfull\n")
-    return pass_header("sphframe.codegen", terms, w_func, dwdr_func) + "".join(body), extra, consts
+    return pass_header("sphframe.codegen", terms, w_func, dwdr_func, parallel) + "".join(body), extra, consts
 
 
 def term_arguments(terms: Sequence[Term]) -> tuple[list[str], list[str]]:
@@ -363,9 +366,10 @@ def term_block(part: str, group: Sequence[Term], n: int) -> str:
     return "".join(_indent(getattr(t, part), n) for t in group if getattr(t, part).strip())
 
 
-def pass_header(generator: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any) -> str:
+def pass_header(generator: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any, parallel: bool = True) -> str:
     """A generated module's imports (the kernel's two functions by name, with a hash of their source,
-    so an edited kernel makes a new module) and the decorator of its pass."""
+    so an edited kernel makes a new module) and the decorator of its pass (``parallel``: numba's
+    parallel transform, which turns the ``prange`` loops into threaded ones)."""
     kmod, kw, kwsrc = _func_ref(w_func)
     dmod, dd, ddsrc = _func_ref(dwdr_func)
     return (
@@ -374,7 +378,7 @@ def pass_header(generator: str, terms: Sequence[Term], w_func: Any, dwdr_func: A
         "import math\nimport numpy as np\nfrom numba import njit, prange\n"
         f"from {kmod} import {kw} as kernel_w\nfrom {dmod} import {dd} as kernel_dwdr\n"
         f"# kernel source hash: {hashlib.sha1((kwsrc + ddsrc).encode()).hexdigest()}\n\n\n"
-        "@njit(parallel=True, cache=True, fastmath={" + ", ".join(repr(f) for f in FASTMATH) + "})\n"
+        f"@njit(parallel={parallel}, cache=True, fastmath={{" + ", ".join(repr(f) for f in FASTMATH) + "})\n"
     )
 
 
@@ -411,6 +415,7 @@ class NeighbourPass:
     source: str
     fixed: dict[str, float] = field(default_factory=dict)
     pairs_once: bool = False
+    serial: bool = False
 
     def constant_array(self, h: float, hinv: float, sigma: float, support2: float) -> Any:
         import numpy as np
@@ -466,7 +471,8 @@ class NeighbourPass:
 def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                skip_repulsive: bool = False, only_kind: int | None = None, period_x: float = 0.0,
                record_neighbours: bool = False, use_neighbours: bool = False,
-               neighbour_max: int = 0, wall_load: bool = False, pairs_once: bool = False) -> NeighbourPass:
+               neighbour_max: int = 0, wall_load: bool = False, pairs_once: bool = False,
+               serial: bool = False) -> NeighbourPass:
     """Generate, cache and import the loop for ``terms``; compilation happens on first call.
 
     ``skip_repulsive``: neighbours of kind 2 (repulsive wall particles) take no part in the sums;
@@ -475,7 +481,9 @@ def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     ``use_neighbours``: write / read the per-step neighbour list of at most ``neighbour_max``
     entries per particle; ``wall_load``: the walls' share of the sums and their torque (see :func:`pass_source`);
     ``pairs_once``: each pair evaluated once, for both particles (:mod:`sphframe.pairs_once`), where
-    the pass is eligible (else the standard pass; ``NeighbourPass.pairs_once`` says which was built).
+    the pass is eligible (else the standard pass; ``NeighbourPass.pairs_once`` says which was built);
+    ``serial``: the standard pass compiled serial, for a run on one thread (:mod:`sphframe.threads`;
+    the pairs-once pass stays parallel, ``NeighbourPass.serial`` says which was built).
     """
     from sphframe.pairs_once import pairs_once_eligible, pairs_once_source
 
@@ -487,11 +495,12 @@ def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         src, extra, consts = pairs_once_source(fname, terms, w_func, dwdr_func)
     else:
         src, extra, consts = pass_source(fname, terms, w_func, dwdr_func, skip_repulsive, only_kind, periodic,
-                                         record_neighbours, use_neighbours, wall_load)
+                                         record_neighbours, use_neighbours, wall_load, parallel=not serial)
     func = load_generated(src, fname)
     fixed = {PERIOD_CONSTANT: float(period_x)} if periodic else {}
     if wall_load:
         fixed.update({name: 0.0 for name in WALL_LOAD_AXIS})
     if record_neighbours or use_neighbours:
         fixed[NEIGHBOUR_MAX_CONSTANT] = float(neighbour_max)
-    return NeighbourPass(name, list(terms), func, extra, consts, src, fixed, pairs_once=once)
+    return NeighbourPass(name, list(terms), func, extra, consts, src, fixed, pairs_once=once,
+                         serial=serial and not once)

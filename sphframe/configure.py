@@ -17,6 +17,7 @@ import numpy as np
 from sphframe import registry
 from sphframe.registry import ConfigError
 from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_memory, check_resolution
+from sphframe.threads import serial_loops
 
 if TYPE_CHECKING:
     from sphframe.simulation import Simulation
@@ -59,6 +60,7 @@ def configure(sim: "Simulation") -> None:
     sim.scene = check_block(cfg.get("scene"), SCENE_PARAMS, "scene")
     sim.fluid = check_block(cfg.get("fluid"), FLUID_PARAMS, "fluid")
     sim.run_cfg = check_block(cfg.get("run"), RUN_PARAMS, "run")
+    sim.serial_loops = serial_loops(sim.run_cfg["threads"])
     for group in PLUGIN_GROUPS:
         if group not in cfg or cfg[group] is None:
             raise ConfigError(f"{group} is missing; registered {group} plugins: {', '.join(registry.names(group))}")

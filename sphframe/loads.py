@@ -60,7 +60,7 @@ class TankLoads:
         kernel, d, f = sim.plugins["kernel"], sim.derived, sim.state.fields
         wall_terms = [t for t in terms if "ax" in t.accumulators.values() and t.pair.strip()]
         self.npass = build_pass("tank_loads", wall_terms, kernel.w_func, kernel.dwdr_func, skip_repulsive,
-                                wall_load=True)
+                                wall_load=True, serial=sim.serial_loops)
         written = {w for t in wall_terms for w in t.writes} | {WALL_LOAD_TORQUE}
         self.scratch = {name: np.zeros(sim.state.n) for name in written}
         self.run_pass: Callable[[], object] = self.npass.bind({**f, **self.scratch}, sim.grid, d.h, sigma, support2)

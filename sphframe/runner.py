@@ -6,7 +6,6 @@ import os
 import sys
 from typing import Any, Callable
 
-import numba
 import numpy as np
 import yaml
 
@@ -15,27 +14,7 @@ from sphframe.output import ENERGY_SERIES, LOAD_SERIES, NetCDFWriter, append_att
 from sphframe.run_folder import SIM_FILE, FolderLock, check_no_result
 from sphframe.schema import check_output_dir
 from sphframe.simulation import Simulation
-
-
-THREADS_ENV = "SPHFRAME_THREADS"
-
-
-def default_threads() -> int:
-    """The thread count of ``run.threads = 0``: $SPHFRAME_THREADS where set (several runs sharing the
-    cores, e.g. the test suite's workers), else every core numba may use (NUMBA_NUM_THREADS)."""
-    value = os.environ.get(THREADS_ENV, "")
-    if value.strip():
-        n = int(value) if value.strip().lstrip("+-").isdigit() else 0
-        if n < 1:
-            raise ValueError(f"{THREADS_ENV}={value!r}: expected a positive integer thread count")
-        return min(n, numba.config.NUMBA_NUM_THREADS)
-    return numba.config.NUMBA_NUM_THREADS
-
-
-def set_threads(n: int) -> int:
-    """Use ``n`` numba threads (0: :func:`default_threads`); returns the count in use."""
-    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS) if n > 0 else default_threads())
-    return numba.get_num_threads()
+from sphframe.threads import set_threads
 
 
 def layout_attrs(sim: Simulation) -> dict[str, Any]:
@@ -240,6 +219,11 @@ def explain(cfg: dict[str, Any]) -> str:
     sim = Simulation.build(cfg)
     head = (f"scene {sim.scene['name']}: {sim.state.n_fluid} fluid + {sim.n_wall} wall particles, "
             f"dx = {sim.derived.dx:g} m, h = {sim.derived.h:.4g} m, c0 = {sim.derived.c0:.3g} m/s\n")
+    if sim.serial_loops:
+        parallel = [p.name for p in sim.passes.values() if not p.serial]
+        head += ("one thread (run.threads, $SPHFRAME_THREADS): neighbour passes compiled serial"
+                 + (f" except {', '.join(parallel)} (each pair once: parallel, for the same numbers on any thread "
+                    "count)" if parallel else "") + " (sphframe/threads.py)\n")
     return head + sim.graph.explain()
 
 

@@ -59,6 +59,7 @@ class Simulation:
         self.corrections: dict[str, registry.Plugin] = {}
         self.graph = Graph()
         self.passes: dict[str, NeighbourPass] = {}
+        self.serial_loops = False  # one thread: the neighbour passes compiled serial (sphframe.threads)
         self.probes: ProbeSet | None = None
         self.loads: Any = None  # sphframe.loads.TankLoads with scene.tank_loads
         self.compile_seconds = 0.0

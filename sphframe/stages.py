@@ -46,7 +46,7 @@ class Passes:
     def make(self, name: str, terms: Sequence[Term], only_kind: int | None = None, **options: Any) -> NeighbourPass:
         kernel = self.sim.plugins["kernel"]
         npass = build_pass(name, terms, kernel.w_func, kernel.dwdr_func, self.skip_repulsive, only_kind,
-                           self.sim.period_x, **options)
+                           self.sim.period_x, serial=self.sim.serial_loops, **options)
         self.sim.passes[name] = npass
         return npass
 

@@ -8,14 +8,14 @@ from typing import Any
 import pytest
 
 from sphframe.cli import compose_config
-from sphframe.runner import THREADS_ENV
+from sphframe.threads import THREADS_ENV
 
 # The suite runs in two pytest-xdist workers (pyproject.toml addopts): one numba thread each, for the
 # runs in this process and the processes it starts, so two workers never put four threads on two
 # cores (docs/speed.md: a descheduled thread stalls every parallel kernel call). run.threads = 0 reads
 # the variable at run time, so setting it after the imports is in time.
-if os.environ.get("PYTEST_XDIST_WORKER"):
-    os.environ.setdefault(THREADS_ENV, "1")
+if os.environ.get("PYTEST_XDIST_WORKER") and not os.environ.get(THREADS_ENV, "").strip():
+    os.environ[THREADS_ENV] = "1"  # an empty value counts as unset, as in sphframe.threads.default_threads
 
 DATA = Path(__file__).parent / "data"
 REFERENCE_DATA = Path(__file__).parent.parent / "plugins" / "data"  # validation references, cited in its README

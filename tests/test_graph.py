@@ -46,6 +46,28 @@ def test_the_compiled_loop_is_specialised_to_the_terms(config) -> None:
     assert "av_alpha_c0_h" in full
 
 
+def test_a_one_thread_run_compiles_its_passes_serial(config, monkeypatch) -> None:
+    """run.threads = 1 (or 0 with $SPHFRAME_THREADS = 1, as in the suite's workers) compiles the generated
+    passes without numba's parallel transform, a shorter first compile (sphframe/threads.py); any other
+    count, and the pairs-once force pass on one thread, keep it. The numbers are the same either way
+    (tests/test_output.py::test_thread_count_does_not_change_the_numbers)."""
+    import numba
+
+    def decorators(*overrides: str) -> dict[str, bool]:
+        sim = Simulation.build(config("scene=dam_break", *overrides))
+        return {name: "@njit(parallel=True," in p.source for name, p in sim.passes.items()}
+
+    monkeypatch.setenv("SPHFRAME_THREADS", "1")
+    assert decorators("method=improved") == {"mls_matrix": False, "mls_density": False, "boundary_update": False,
+                                             "kgc_matrix": False, "forces": False}
+    assert decorators("method=traditional") == {"forces": True}  # each pair once
+    assert decorators("method=traditional", "run.pairs_once=false") == {"forces": False}
+    if numba.config.NUMBA_NUM_THREADS > 1:
+        assert set(decorators("method=improved", "run.threads=2").values()) == {True}
+        monkeypatch.delenv("SPHFRAME_THREADS")
+        assert set(decorators("method=improved").values()) == {True}
+
+
 def test_no_probes_means_no_probe_stage(config) -> None:
     assert "probes" in stage_names(config("scene=still_tank"))
     assert "probes" not in stage_names(config("scene=still_tank", "scene.probes=[]"))

@@ -72,13 +72,14 @@ for method in ("improved", "traditional"):
         out = tempfile.mkdtemp()
         cfg = compose_config(["scene=dam_break", f"method={{method}}", "run.dx=0.05", "run.max_steps=150",
                               "run.output_dt=0.005", "run.progress=false", f"run.threads={{threads}}"])
-        runner.run(cfg, out, log=lambda s: None)
+        sim = runner.run(cfg, out, log=lambda s: None)
+        serial = sorted({{p.serial for p in sim.passes.values()}})
         with xr.open_dataset(out + "/sim.nc") as ds:
             assert ds.attrs["numba_threads"] == threads, ds.attrs["numba_threads"]
             digest = hashlib.sha256()
             for name in ("x", "y", "u", "v", "p", "rho", "time", "probe_pressure"):
                 digest.update(name.encode() + ds[name].values.tobytes())
-            print(method, threads, ds.sizes["time"], digest.hexdigest())
+            print(method, threads, ds.sizes["time"], digest.hexdigest(), *serial)
 """
 
 
@@ -86,16 +87,21 @@ def test_thread_count_does_not_change_the_numbers() -> None:
     """One and four numba threads give bit-identical frames and probe series, improved (KGC, MLS and the
     CDSBT dummies) and traditional (each pair once, sphframe/pairs_once.py): each pair sum is gathered per
     particle in a fixed order or summed over fixed chunks, and every reduction runs over fixed chunks
-    (plugins/integrators.py N_CHUNKS), so the split across threads does not matter. In a child process
-    started with NUMBA_NUM_THREADS = 4: a process cannot raise its thread count past the NUMBA_NUM_THREADS
-    it started with (by default its cores), so this compares two thread counts on any machine."""
+    (plugins/integrators.py N_CHUNKS), so the split across threads does not matter. The improved one-thread
+    run compiles its five passes serial (sphframe/threads.py), so this also shows that the serial and the
+    parallel compiles give the same numbers; the traditional run's one pass, its pairs-once force pass,
+    stays parallel on one thread (compiled serial it rounds j's sums differently, session 33). In a
+    child process started with NUMBA_NUM_THREADS = 4: a process cannot raise its thread count past the
+    NUMBA_NUM_THREADS it started with (by default its cores), so this compares two thread counts on any
+    machine."""
     from conftest import run_python
 
     out = run_python(THREAD_DIGESTS.format(threads=THREADS), env={"NUMBA_NUM_THREADS": str(THREADS)}, timeout=900)
     rows = [line.split() for line in out.strip().splitlines()]
-    assert [(m, int(t)) for m, t, _, _ in rows] == [("improved", 1), ("improved", THREADS),
-                                                     ("traditional", 1), ("traditional", THREADS)], rows
-    assert all(int(frames) > 5 for _, _, frames, _ in rows), rows
+    assert [(m, int(t)) for m, t, *_ in rows] == [("improved", 1), ("improved", THREADS),
+                                                   ("traditional", 1), ("traditional", THREADS)], rows
+    assert [r[4:] for r in rows] == [["True"], ["False"], ["False"], ["False"]], rows  # passes serial
+    assert all(int(frames) > 5 for _, _, frames, *_ in rows), rows
     for one, many in (rows[0:2], rows[2:4]):
         assert one[3] == many[3], (one, many)
 

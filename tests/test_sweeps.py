@@ -241,19 +241,19 @@ def test_run_threads_zero_means_sphframe_threads_or_every_core(monkeypatch):
     core numba may use; a non-positive or non-integer value stops with the variable and its value."""
     import numba
 
-    from sphframe import runner
+    from sphframe.threads import set_threads
 
     before = numba.get_num_threads()
     try:
         monkeypatch.setenv("SPHFRAME_THREADS", "1")
-        assert runner.set_threads(0) == 1
-        assert runner.set_threads(2) == min(2, numba.config.NUMBA_NUM_THREADS)  # explicit wins
+        assert set_threads(0) == 1
+        assert set_threads(2) == min(2, numba.config.NUMBA_NUM_THREADS)  # explicit wins
         monkeypatch.delenv("SPHFRAME_THREADS")
-        assert runner.set_threads(0) == numba.config.NUMBA_NUM_THREADS
+        assert set_threads(0) == numba.config.NUMBA_NUM_THREADS
         for bad in ("zero", "0", "-2"):
             monkeypatch.setenv("SPHFRAME_THREADS", bad)
             with pytest.raises(ValueError, match=f"SPHFRAME_THREADS='{bad}': expected a positive integer"):
-                runner.set_threads(0)
+                set_threads(0)
     finally:
         numba.set_num_threads(before)
 
