@@ -4,6 +4,7 @@ A *pass* is one loop over particles i and their neighbours j found through the
 cell-linked list. Each :class:`Term` contributes source snippets: per-i set-up
 (``init``), per-pair work (``pair``) and per-i wrap-up (``finish``). The code
 generator writes one module-level ``@njit(parallel=True, cache=True)`` function
+(``parallel=False`` for a run on one thread: :mod:`sphframe.threads`)
 into a file in the cache folder, named by the hash of its source, and imports it.
 
 Why source generation: numba recompiles, in every new process, a cached function
