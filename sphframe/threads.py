@@ -8,7 +8,8 @@ A run on one thread compiles its generated neighbour passes without numba's para
 the first compile of a scene's passes is 3-3.5x shorter (the improved still tank 30.0 -> 8.4 s), the
 steps are as fast on one thread, and the fields are bit for bit those of the parallel passes on any
 thread count (tests/test_output.py). The pairs-once pass (:mod:`sphframe.pairs_once`) stays parallel:
-compiled serial it rounds j's sums differently, so its numbers would change with the thread count.
+compiled serial it rounds j's sums differently (LLVM fuses other multiply-adds under the ``contract``
+fast-math flag), so its numbers would change with the thread count.
 """
 from __future__ import annotations
 
