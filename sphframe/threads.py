@@ -7,9 +7,10 @@ A run on one thread compiles its generated neighbour passes without numba's para
 (:func:`serial_loops`): the same loops, as plain ``range`` loops. Measured in session 33 (docs/speed.md):
 the first compile of a scene's passes is 2.1-3.5x shorter (the improved still tank's five passes
 22-26 s on two threads, 10 s on one), the steps are as fast on one thread, and the fields are bit for
-bit those of the parallel passes on any thread count (tests/test_output.py). The pairs-once pass (:mod:`sphframe.pairs_once`) stays parallel:
-compiled serial it rounds j's sums differently (LLVM fuses other multiply-adds under the ``contract``
-fast-math flag), so its numbers would change with the thread count.
+bit those of the parallel passes on any thread count (tests/test_output.py). The pairs-once pass
+(:mod:`sphframe.pairs_once`) stays parallel: compiled serial it rounds j's sums differently (LLVM fuses
+other multiply-adds under the ``contract`` fast-math flag), so its numbers would change with the thread
+count.
 """
 from __future__ import annotations
 
