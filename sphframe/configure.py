@@ -148,6 +148,7 @@ def check_periodic(sim: "Simulation", dx: float, support: float) -> None:
             raise ConfigError(f"scene.{block} = {sim.scene[block]} in geometry {geom.name!r}, which is periodic "
                               f"in x; allowed: scene.{block} = []")
 
+
 def check_body_force(sim: "Simulation") -> None:
     """scene.body_force_x acts in a tank at rest only (the tank-frame stage carries no extra force)."""
     exc = sim.plugins["excitation"]
@@ -177,6 +178,7 @@ def check_initial_wave(sim: "Simulation", geom: registry.Plugin, dx: float, dept
         raise ConfigError(f"{key} = {a} puts the crest within dx of the lid (tank height {geom.height:.4g} m, "
                           f"depth {depth:.4g} m); allowed: 0 <= {key} <= {lid:.4g} m")
 
+
 def scene_list(sim: "Simulation", block: str, kind: str, default: str, accept: Callable[[Any], bool],
                allowed: str) -> list[tuple[int, str, registry.Plugin]]:
     """Build the plugins listed in ``scene.<block>`` (name defaults to ``default``), each checked by
@@ -192,6 +194,7 @@ def scene_list(sim: "Simulation", block: str, kind: str, default: str, accept: C
         out.append((k, key, plugin))
     return out
 
+
 def place_probes(sim: "Simulation", poly: np.ndarray, h: float, depth: float) -> None:
     """Pressure probes and wave gauges in tank coordinates, each checked to lie in the fluid domain."""
     from sphframe.lattice import inside_rectangles, signed_distance_inside
@@ -199,7 +202,7 @@ def place_probes(sim: "Simulation", poly: np.ndarray, h: float, depth: float) ->
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     sim.probe_cfgs, sim.probe_xy = [], []
     for _, key, probe in scene_list(sim, "probes", "probe", "pressure", lambda q: q.name == "pressure",
-                                          "pressure (wave gauges go in scene.gauges)"):
+                                    "pressure (wave gauges go in scene.gauges)"):
         if probe.p["wall"] and not 0.0 < probe.p["height"] < hi[1] - lo[1]:
             raise ConfigError(f"{key}.height = {probe.p['height']} is not on the {probe.p['wall']} wall; "
                               f"allowed: 0 < {key}.height < {hi[1] - lo[1]:.4g} (the tank height)")
@@ -216,7 +219,7 @@ def place_probes(sim: "Simulation", poly: np.ndarray, h: float, depth: float) ->
         sim.probe_xy.append(xy)
     sim.gauge_cfgs, sim.gauge_x = [], []
     for _, key, gauge in scene_list(sim, "gauges", "probe", "wave_gauge", lambda q: q.name == "wave_gauge",
-                                          "wave_gauge"):
+                                    "wave_gauge"):
         gx = gauge.line_x(poly, depth)
         if not lo[0] < gx < hi[0]:
             raise ConfigError(f"{key}.distance = {gauge.p['distance']} puts the gauge outside the tank; "
