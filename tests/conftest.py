@@ -85,19 +85,25 @@ def quiet_run(tmp_path):
     return _run
 
 
-# The modules that take longest (cold caches, one thread each), first, longest first (session 28's
-# module times, 400 s for the stability suite down to 36 s for the standing wave): the workers take whole
-# modules (--dist loadfile) in collection order, so the longest start at once instead of ending the run
-# alone, and the short ones fill in at the end.
-LONGEST_FIRST = ("test_stability.py", "test_study.py", "test_couette.py", "test_sloshing.py", "test_loads.py",
-                 "test_diffusion.py", "test_cdsbt.py", "test_sweeps.py", "test_output.py", "test_still_tank.py",
-                 "test_poiseuille.py", "test_nothing_lost.py", "test_guard.py", "test_plot.py",
-                 "test_integrators.py", "test_standing_wave.py")
+# Seconds each module took in one worker (cold caches, one numba thread; session 34's clean clone,
+# setup and teardown included). The workers take whole modules (--dist loadfile) in collection order
+# (--no-loadscope-reorder: since pytest-xdist 3.5, loadfile otherwise orders modules by their number of
+# tests, which ran the 52 quick config-error tests first and the 370 s stability module third), and
+# each asks for the next module when it is down to its last two tests. So collecting the longest first
+# is the longest-processing-time rule: the long modules start at once instead of ending the run alone,
+# and the short ones, unlisted here, fill in at the end.
+MODULE_SECONDS = {
+    "test_stability.py": 370, "test_study.py": 150, "test_couette.py": 125, "test_sloshing.py": 121,
+    "test_loads.py": 112, "test_cdsbt.py": 98, "test_diffusion.py": 93, "test_output.py": 83,
+    "test_sweeps.py": 71, "test_still_tank.py": 71, "test_nothing_lost.py": 63, "test_poiseuille.py": 46,
+    "test_plot.py": 44, "test_integrators.py": 43, "test_guard.py": 35, "test_pairs_once.py": 34,
+    "test_standing_wave.py": 33, "test_config_errors.py": 28, "test_dam_break.py": 21,
+    "test_neighbour_list.py": 18, "test_gauges.py": 16, "test_graph.py": 10, "test_corrections.py": 10,
+}
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: file order kept within
+    items.sort(key=lambda item: -MODULE_SECONDS.get(item.path.name, 0))  # stable: file order kept within
 
 
 def kill_after_first_checkpoint(args: list[str], out: Path, cwd: Path) -> None:
