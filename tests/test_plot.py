@@ -156,15 +156,15 @@ def test_snapshot_frames_last_full_period(run_dir):
 
 
 def _record_figures(monkeypatch) -> dict[str, object]:
-    """Make ``plot._save`` also keep each figure it writes, by file name; returns that dict."""
+    """Make ``plot.cli.save`` also keep each figure it writes, by file name; returns that dict."""
     drawn: dict[str, object] = {}
-    save = plot._save
+    save = plot.cli.save
 
     def keep(fig, path, dpi=120):
         drawn[os.path.basename(path)] = fig
         return save(fig, path, dpi)
 
-    monkeypatch.setattr(plot, "_save", keep)
+    monkeypatch.setattr(plot.cli, "save", keep)
     return drawn
 
 

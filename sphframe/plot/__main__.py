@@ -1,0 +1,6 @@
+"""``python -m sphframe.plot``: the ``sphframe-plot`` command."""
+import sys
+
+from sphframe.plot.cli import main
+
+sys.exit(main())
