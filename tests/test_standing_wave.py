@@ -206,3 +206,59 @@ def test_default_scene_traditional(tmp_path) -> None:
     _, ds = run_scene(tmp_path, "scene=standing_wave")
     assert ds.attrs["error_wave_period"] < 0.015
     assert ds.attrs["error_wave_damping"] < 0.13
+
+
+
+RE_WEAK = 2000.0
+
+
+@pytest.fixture(scope="module")
+def weak_waves(tmp_path_factory):
+    """Both methods at Re = sqrt(g L^3)/nu = 2000 (nu = 4.95e-5 m^2/s), the scene's dx = 2.5 mm, 1.3 s
+    (3.6 periods), with the symplectic integrator: method -> (simulation, dataset). (The scene's
+    verlet_euler5, whose Euler step every 5 steps the Re = 20 viscosity keeps quiet, lets the kinetic
+    energy grow at this viscosity: 73 times the wave's energy by t = 1 s with traditional SPH, 7.7
+    times with improved SPH, session 34.)"""
+    from conftest import run_scene
+
+    nu = math.sqrt(G * 0.1**3) / RE_WEAK
+    return {method: run_scene(tmp_path_factory.mktemp(f"weak_{method}"), f"method={method}", "scene=standing_wave",
+                              f"fluid.nu={nu}", "integrator=symplectic")
+            for method in ("traditional", "improved")}
+
+
+def fitted_wave(sim, ds) -> tuple[float, float, complex]:
+    """(omega, gamma) of the damped cosine fitted to the gauges' cos(k x) amplitude over the whole run,
+    and the viscous root s = -gamma + i omega of the run's k, g, nu and d (viscous_wave_root)."""
+    from plugins.validations import fit_damped_cosine, modal_amplitude, viscous_wave_root
+
+    t, e = modal_amplitude(ds, sim.wave_number, 0.0)
+    root = viscous_wave_root(sim.wave_number, sim.derived.gravity, sim.derived.nu, sim.derived.fluid_depth)
+    omega, gamma = fit_damped_cosine(t, e / sim.scene["initial_wave_amplitude"], root.imag, -root.real)
+    return omega, gamma, root
+
+
+@pytest.mark.slow
+def test_weakly_viscous_wave_shows_each_method_s_numerical_damping(weak_waves) -> None:
+    """At Re = 2000 the physical wave barely decays: the viscous root (Lamb 1932, art. 349; Prosperetti
+    1981) gives gamma = 0.094 1/s, within 4 % of Lamb's 2 nu k^2, and the period 0.3587 s. What an SPH
+    wave loses beyond that is the method's numerical damping. Measured (session 34, the fit over the
+    whole 1.3 s):
+    - traditional: gamma = 0.579 1/s, 0.485 beyond the root (Lamb's 2 nu k^2 at Re = 340); period
+      0.3422 s, 4.6 % short;
+    - improved: gamma = 0.320 1/s, 0.226 beyond (Lamb's rate at Re = 610); period 0.3642 s, 1.5 % long.
+    The kinetic energy peaks at 0.86 and 0.98 of the wave's initial energy E0 = rho0 g a^2 W / 4 (linear
+    theory), then decays. Asserted: the kinetic energy stays below 1.2 E0 (the scene's Verlet runs
+    reached 7.7-73 E0, see the fixture); both waves decay faster than the physical one; the improved
+    method's excess damping is below 0.6 of the traditional one's; its period is within 2 % of the
+    root's and closer to it than the traditional one's."""
+    fits = {}
+    for method, (sim, ds) in weak_waves.items():
+        a, width = sim.scene["initial_wave_amplitude"], sim.plugins["geometry"].width
+        e0 = 0.25 * RHO0 * G * a * a * width
+        assert ds.energy_kinetic.values.max() < 1.2 * e0, f"{method}: kinetic energy grew past the wave's"
+        omega, gamma, root = fitted_wave(sim, ds)
+        assert gamma > -root.real, f"{method}: decays at {gamma:.3g} 1/s, slower than the physical {-root.real:.3g} 1/s"
+        fits[method] = (gamma + root.real, abs(omega / root.imag - 1.0))
+    assert fits["improved"][0] < 0.6 * fits["traditional"][0]
+    assert fits["improved"][1] < min(0.02, fits["traditional"][1])

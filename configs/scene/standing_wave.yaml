@@ -28,6 +28,9 @@ viscosity:
 # the wave run tripped the guard at 0.2 s (traditional) and 0.4 s (improved). Every 5 steps: quiet, and
 # the gauges over 0.15 s agree with euler_every = 1 and 2 to 0.1 mm (measured, dx = 2.5 mm). Hence the
 # integrator verlet_euler5 above; integrator=symplectic has no spurious mode and needs no resets.
+# At low viscosity verlet_euler5 goes wrong: at Re = 2000 (fluid.nu = 4.95e-5) the kinetic energy grew to
+# 7.7-73 times the wave's own energy by t = 1 s, the guard's checks all holding (session 34). Run
+# integrator=symplectic there (docs/validation.md, the numerical damping floor).
 
 # as in still_tank: the square start lattice is quiet at h = 1.2 dx
 kernel:
