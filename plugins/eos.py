@@ -1,6 +1,7 @@
 """Equations of state p(rho) for weakly compressible SPH."""
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from sphframe.registry import Param, Plugin, register
@@ -15,8 +16,24 @@ def tait_pressure(rho, p, rho0, b, gamma):
         p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
 
 
+def tait_elastic_energy(rho: np.ndarray, rho0: float, b: float, gamma: float) -> np.ndarray:
+    """Elastic energy per unit mass stored by compressing to rho, e(rho) = int_rho0^rho p / rho'^2 drho'
+    (the internal energy of a barotropic fluid, de/dt = (p / rho^2) drho/dt, which the continuity
+    equation feeds; Monaghan 2005, Rep. Prog. Phys. 68:1703). For the Tait equation, r = rho / rho0:
+
+        e = (B / rho0) (r^(gamma - 1) / (gamma - 1) + 1 / r - gamma / (gamma - 1)),
+
+    zero at rest and c0^2 (r - 1)^2 / 2 for small compression. Evaluated once per run, not per step."""
+    r = np.asarray(rho, dtype=np.float64) / rho0
+    return (b / rho0) * (r ** (gamma - 1.0) / (gamma - 1.0) + 1.0 / r - gamma / (gamma - 1.0))
+
+
 class EquationOfState(Plugin):
     kind = "eos"
+
+    def elastic_energy(self, rho: np.ndarray, rho0: float, c0: float) -> np.ndarray:
+        """Elastic energy per unit mass, e(rho) = int_rho0^rho p / rho'^2 drho' (J/kg), per particle."""
+        raise NotImplementedError(f"eos {self.name!r} does not state its elastic energy")
 
 
 @register
@@ -40,6 +57,9 @@ class Tait(EquationOfState):
 
     def stiffness(self, rho0: float, c0: float) -> float:
         return rho0 * c0 * c0 / self.p["gamma"]
+
+    def elastic_energy(self, rho: np.ndarray, rho0: float, c0: float) -> np.ndarray:
+        return tait_elastic_energy(rho, rho0, self.stiffness(rho0, c0), float(self.p["gamma"]))
 
     def apply(self, rho, p, rho0: float, c0: float) -> None:
         gamma = float(self.p["gamma"])

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit, prange
@@ -133,6 +134,20 @@ class Verlet(AdaptiveStep):
     params = STEP_PARAMS + (Param("euler_every", int, 40, "an Euler step every N steps", low=1, high=1000),)
     fields = {"u_old": "u", "v_old": "v", "rho_old": "rho"}
     diffusion_density = "rho_old"
+
+    def stability_hint(self, check: str, selected: Sequence[str] = ()) -> str:
+        """Energy from nowhere: the Euler step puts energy into the sound waves (for the rho-v coupling its
+        amplification is sqrt(1 + z^2), z = c k dt), which only viscosity takes out. The standing wave
+        with the laminar term alone (traditional SPH, dx = 2.5 mm, session 35) grew to 8-150 times the
+        wave's energy at Re = 200 with euler_every = 1, at Re = 500 with 2, at Re = 1000-2000 with 5-20;
+        the symplectic scheme held it (docs/stability.md, "Energy from nowhere"). Runs with artificial
+        viscosity (alpha = 0.02) stayed quiet, so they get no such hint."""
+        if not check.startswith("energy grew") or {"artificial", "laminar_artificial"} & set(selected):
+            return ""
+        return (f"the Verlet scheme's Euler step (every integrator.euler_every = {self.p['euler_every']} steps) "
+                "puts energy into sound waves that only viscosity takes out; with the laminar term alone it "
+                "grew a standing wave's energy 8-150 fold at Re = 200-2000, and integrator=symplectic held "
+                "it at Re = 2000 (docs/stability.md)")
 
     def update(self, f: dict, step: int, dt: float, wall_rho_min: float) -> None:
         euler = step % self.p["euler_every"] == 0 or step == 1

@@ -30,7 +30,7 @@ def save(sim: "Simulation", path: str, frames: int, samples: int) -> None:
         data[f"integrator_{k}"] = v
     if sim.guard is not None and sim.guard.energy is not None:
         e = sim.guard.energy
-        data["energy"] = np.array([e.kinetic0, *e.snapshot()])
+        data["energy"] = np.array([e.kinetic0, *e.snapshot(), e.elastic0, e.wall0])
     data.update(t=st.t, step=st.step, dt=st.dt, frames=frames, samples=samples,
                 **{k: sim.loop[k] for k in LOOP_KEYS})
     tmp = path + ".tmp.npz"
@@ -73,8 +73,12 @@ def load(sim: "Simulation", path: str) -> tuple[int, int]:
         frames, samples = int(data["frames"]), int(data["samples"])
         if "energy" in data.files and sim.guard is not None and sim.guard.energy is not None:
             e = sim.guard.energy
-            e.kinetic0 = float(data["energy"][0])
-            e.restore(tuple(float(v) for v in data["energy"][1:]))
+            saved = [float(v) for v in data["energy"]]
+            e.kinetic0 = saved[0]
+            e.restore(tuple(saved[1:5]))
+            # a checkpoint from before session 35 kept no stores: the restored state's stand in
+            e.elastic0 = saved[5] if len(saved) > 5 else e.elastic()
+            e.wall0 = saved[6] if len(saved) > 6 else e.wall_potential()
     if sim.guard is not None:
         sim.guard.save()
     return frames, samples

@@ -6,19 +6,35 @@ acceleration of O a_O), the fluid's relative kinetic energy obeys
     d/dt K_rel = P_ext + P_walls + P_internal,   K_rel = sum_i m_i |v_rel,i|^2 / 2,
     P_ext = sum_i m_i (g + F - a_O - alpha x r_i + omega^2 r_i) . v_rel,i,
 
-(the Coriolis force does no work on v_rel). The walls are at rest in this frame, so they only store
-and return elastic energy (and dissipate by friction); the internal forces dissipate, or exchange the
-fluid's small elastic (compression) energy, which is of the order of the squared Mach number. So
+(the Coriolis force does no work on v_rel). The walls are at rest in this frame, so they do no work:
+they store and return energy (and dissipate by friction). The internal forces dissipate D >= 0 or
+exchange stored energy with the fluid: the elastic (compression) energy E_el = sum_i m_i e(rho_i) of
+fluid and walls, e(rho) = int p / rho^2 drho (:meth:`plugins.eos.EquationOfState.elastic_energy`),
+and the potential energy E_wall of a repulsive wall force (:meth:`plugins.boundaries.Boundary.stored_energy`,
+plugins/repulsion_energy.py). So, with W(t) = integral_0^t P_ext dt and both stores >= 0,
 
-    K_rel(t) - K_rel(0) - W(t) <= slack,   W(t) = integral_0^t P_ext dt,
+    K_rel(t) - K_rel(0) - W(t) = - D - (E_el(t) - E_el(0)) - (E_wall(t) - E_wall(0)) <= E_el(0) + E_wall(0):
 
-where W is the work of gravity, of the body force F (scene.body_force_x) and of the excitation. For a tank at rest this is
-K + potential energy <= its initial value. A wall that slides along itself at speed U (plane Couette
-flow, geometry periodic_channel) also works on the fluid, through the shear it transmits; that work
-is not summed here, and the slack grows by M U^2 / 2 instead, the kinetic energy of all the fluid at
-the wall's speed (the steady Couette profile holds a third of it). The same budget holds whichever frame the run uses:
-v_rel = v - V_O - omega x r in an inertial run; the run's own velocities in a tank-frame run.
-W is integrated by the trapezoidal rule between updates (every guard check and output frame).
+what the fluid gains beyond its initial kinetic energy and the work done on it is at most the energy
+its start stores (a column laid out at its hydrostatic density gives its compression back as it
+falls; a lattice laid inside a repulsive wall's cut-off is pushed off). W is the work of gravity, of
+the body force F (scene.body_force_x) and of the excitation. For a tank at rest this is K + potential
+energy <= its initial value plus the stores. A wall that slides along itself at speed U (plane
+Couette flow, geometry periodic_channel) also works on the fluid, through the shear it transmits;
+that work is not summed here, and the slack grows by M U^2 / 2 instead, the kinetic energy of all the
+fluid at the wall's speed (the steady Couette profile holds a third of it). The same budget holds
+whichever frame the run uses: v_rel = v - V_O - omega x r in an inertial run; the run's own
+velocities in a tank-frame run. W is integrated by the trapezoidal rule between updates (every guard
+check and output frame). Corrections that move particles or reset densities without a force
+(shifting, density re-initialisation) are outside this balance; what they add shows as a gain.
+
+The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.005 by default
+(0.05 without the stores before session 35). The largest gain beyond them measured in sound runs is
+0.0011 of that scale (session 35: particle shifting in its first 10 ms, case 1 at fill 0.1, dx = 6 mm).
+The Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4,
+6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding:
+the default stops six of those nine runs, the old one stopped one (docs/stability.md, "Energy from
+nowhere").
 """
 from __future__ import annotations
 
@@ -76,6 +92,8 @@ class EnergyBudget:
         self.scale = float(f["m"][fluid].sum()) * (d.gravity * d.fluid_depth + d.v_ref**2
                                                    + abs(self.body_force_x) * reach)
         self.wall_allowance = 0.5 * float(f["m"][fluid].sum()) * sim.plugins["geometry"].sliding_wall_speed ** 2
+        self.elastic0 = math.nan
+        self.wall0 = math.nan
         self.kinetic0 = math.nan
         self.kinetic = 0.0
         self.work = 0.0
@@ -102,21 +120,39 @@ class EnergyBudget:
         energy_sums(f["x"], f["y"], f["u"], f["v"], f["m"], f["kind"], *args, self.ke, self.pw)
         return float(self.ke.sum()), float(self.pw.sum())
 
+    def elastic(self) -> float:
+        """E_el = sum_i m_i e(rho_i) over fluid and walls (J/m), the elastic energy of the current state."""
+        sim = self.sim
+        f = sim.state.fields
+        d = sim.derived
+        return float(np.dot(f["m"], sim.plugins["eos"].elastic_energy(f["rho"], d.rho0, d.c0)))
+
+    def wall_potential(self) -> float:
+        """E_wall (J/m), the potential energy of the wall scheme's conservative force in the current state
+        (the repulsive force; :meth:`plugins.boundaries.Boundary.stored_energy`)."""
+        sim = self.sim
+        d = sim.derived
+        theta = sim.pose(sim.state.t)[0]
+        return sim.plugins["boundary"].stored_energy(sim.state.fields, d.c0, d.dx, d.h, theta)
+
     def update(self) -> None:
-        """Advance W to the current time and refresh K_rel."""
+        """Advance W to the current time and refresh K_rel (at the first update: K_rel(0), E_el(0), E_wall(0))."""
         t = self.sim.state.t
         kinetic, power = self.sums()
         if math.isnan(self.t):
             self.kinetic0 = kinetic
+            self.elastic0 = self.elastic()
+            self.wall0 = self.wall_potential()
         elif t > self.t:
             self.work += 0.5 * (self.power + power) * (t - self.t)
         self.kinetic, self.power, self.t = kinetic, power, t
 
     @property
     def excess(self) -> float:
-        """(K_rel - K_rel(0) - W - M U^2 / 2) over the energy scale M (g d + v_ref^2 + |F_x| extent), U the
-        speed of a sliding wall (0 for most scenes): positive where the fluid gained energy from nowhere."""
-        return (self.kinetic - self.kinetic0 - self.work - self.wall_allowance) / self.scale
+        """(K_rel - K_rel(0) - W - E_el(0) - E_wall(0) - M U^2 / 2) over the energy scale
+        M (g d + v_ref^2 + |F_x| extent), U the speed of a sliding wall (0 for most scenes): positive where
+        the fluid gained energy from nowhere."""
+        return (self.kinetic - self.kinetic0 - self.work - self.elastic0 - self.wall0 - self.wall_allowance) / self.scale
 
     def snapshot(self) -> tuple[float, float, float, float]:
         return (self.kinetic, self.work, self.power, self.t)

@@ -10,7 +10,8 @@ Mach-number-squared level, about 1 % for c0 = 10 v_max):
   density     |rho / rho0 - 1| <= run.guard_density_band;
   mass        the total fluid mass equals its initial value;
   energy      the fluid's kinetic energy in the tank frame stays below its initial value plus the
-              work of gravity and of the excitation, within run.guard_energy_tolerance of M g d
+              work of gravity and of the excitation plus the energy its start stored (elastic, and a
+              repulsive wall's potential), within run.guard_energy_tolerance of M (g d + v_ref^2)
               (sphframe/energy.py).
 
 The guard keeps a copy of the persistent state at the last good check (preallocated: no allocation
@@ -132,7 +133,9 @@ class Guard:
                 e = self.energy
                 return Violation(f"energy grew: kinetic energy in the tank frame {e.kinetic:.6g} J/m exceeds its initial "
                                  f"{e.kinetic0:.6g} J/m plus the work of gravity and the excitation {e.work:.6g} J/m "
-                                 f"by {e.excess:.3g} of M (g d + v_ref^2) (allowed: run.guard_energy_tolerance = "
+                                 f"plus the energy its start stored (elastic {e.elastic0:.6g} J/m, wall "
+                                 f"{e.wall0:.6g} J/m) by {e.excess:.3g} of "
+                                 f"M (g d + v_ref^2) = {e.scale:.6g} J/m (allowed: run.guard_energy_tolerance = "
                                  f"{self.energy_tolerance:g})", -1, st.step, st.t)
         return None
 

@@ -107,7 +107,8 @@ def test_energy_guard_counts_the_sliding_wall(couette_run) -> None:
     kinetic energy at the end is the series' own, rho length int_0^L u^2 / 2 dy: within 0.5 % with the
     extrapolated wall velocity (measured 0.09 % below it), within 5 % with the wall's own (3.6 % below:
     the profile's 1 % lag, largest where u is, squared). That energy, 0.14 M U^2, is above the guard's
-    5 % of M v_ref^2 (v_ref = U here), so without the allowance the guard would have stopped a sound run."""
+    0.5 % of M v_ref^2 (v_ref = U here; no gravity, no elastic energy at the start), so without the
+    allowance the guard would have stopped a sound run."""
     from plugins.validations import couette_series
 
     sim, ds, wall = couette_run

@@ -14,11 +14,17 @@ from sphframe.simulation import Simulation
 def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path, integrator: str) -> None:
     """dt = 2 ms is about 10x the acoustic CFL limit 0.2 h / c0 = 0.13 ms: the density explodes. With the
     symplectic integrator the guard replays the step's plan (Simulation.step_plan), the stages before the
-    integrator twice, and names one of its stages."""
+    integrator twice, and names one of its stages. The energy check, which sees the same blow-up first
+    (session 35), is off here so that the particle checks are the ones tested; with it on, it stops the
+    run no later and names the fluid as a whole, without the Verlet plugin's hint (the still tank has
+    artificial viscosity)."""
     from sphframe import runner
 
-    cfg = config("scene=still_tank", f"integrator={integrator}", "integrator.dt_fixed=0.002", "run.t_end=1.0",
-                 "run.output_dt=0.004", "run.guard_every=5", "run.progress=false")
+    run_cfg = ("scene=still_tank", f"integrator={integrator}", "integrator.dt_fixed=0.002", "run.t_end=1.0",
+               "run.output_dt=0.004", "run.guard_every=5", "run.progress=false")
+    with pytest.raises(SimulationError) as energy:
+        runner.run(config(*run_cfg), str(tmp_path / "energy"), log=lambda s: None)
+    cfg = config(*run_cfg, "run.guard_energy_tolerance=0")
     with pytest.raises(SimulationError) as info:
         runner.run(cfg, str(tmp_path), log=lambda s: None)
     msg = str(info.value)
@@ -37,6 +43,10 @@ def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path
     assert np.abs(last.rho.values[fluid] / 1000.0 - 1).max() <= 0.3
     step_good = int(msg.split("The last good state (t = ")[1].split("step ")[1].split(")")[0])
     assert int(last.step) == step_good and step_good % 5 == 0
+    first = str(energy.value)
+    assert first.startswith("stability guard: energy grew: ") and "the fluid as a whole" in first
+    assert int(first.split(", step ")[1].split(" ")[0]) <= int(msg.split(", step ")[1].split(" ")[0])
+    assert "Hint:" not in first
 
 
 def test_the_command_exits_non_zero(tmp_path) -> None:
@@ -218,3 +228,38 @@ def test_an_expanded_particle_with_particle_shifting_names_the_spray_floor(ready
     assert "spray density floor" not in _through_the_floor(shifted)
     assert "Hint:" not in expanded(build("method=improved_shifting"))
     assert "Hint:" not in expanded(ready)
+
+
+def test_energy_from_the_verlet_resets_stops_a_weakly_viscous_wave(config, tmp_path) -> None:
+    """Energy from nowhere (docs/stability.md): the standing wave at Re = 200 (fluid.nu = 4.95e-4 m^2/s,
+    laminar term alone, traditional SPH) with an Euler step every step. That step amplifies each sound
+    wave by sqrt(1 + z^2) (z = c k dt; tests/test_integrators.py), faster than the viscosity damps it:
+    the kinetic energy passed twice the wave's own, E0 = rho0 g a^2 W / 4, at t = 0.031 s and 150 E0 by
+    1 s, the density band and the tank holding (session 35). The energy check stops it: the fluid gained
+    more than the elastic energy it started with (3.6 E0) plus 0.005 M (g d + v_ref^2) (16 E0); the
+    previous 0.05 of that scale without the elastic term (158 E0) never did within 1 s. The stop comes
+    with the Verlet plugin's hint. The symplectic scheme runs the same wave through, the fluid's energy below
+    its initial value plus the work of gravity at every frame."""
+    from sphframe import runner
+
+    wave = ("scene=standing_wave", "method=traditional", "fluid.nu=4.95227e-4", "run.t_end=0.1",
+            "scene.output_dt=0.01", "scene.gauges=[]", "scene.validation=[]", "run.progress=false")
+    with pytest.raises(SimulationError) as info:
+        runner.run(config(*wave, "integrator.euler_every=1"), str(tmp_path / "verlet"), log=lambda s: None)
+    msg = str(info.value)
+    assert msg.startswith("stability guard: energy grew: kinetic energy in the tank frame ")
+    assert "plus the energy its start stored (elastic " in msg and "the fluid as a whole" in msg
+    t_stop = float(msg.split(", at t = ")[1].split(" s")[0])
+    assert 0.02 < t_stop < 0.05, msg
+    assert msg.endswith("Hint: the Verlet scheme's Euler step (every integrator.euler_every = 1 steps) puts energy "
+                        "into sound waves that only viscosity takes out; with the laminar term alone it grew a "
+                        "standing wave's energy 8-150 fold at Re = 200-2000, and integrator=symplectic held it at "
+                        "Re = 2000 (docs/stability.md)")
+    stopped = xr.open_dataset(tmp_path / "verlet" / "sim.nc")
+    assert stopped.attrs["status"].startswith("stopped: stability guard: energy grew")
+
+    sim = runner.run(config(*wave, "integrator=symplectic"), str(tmp_path / "symplectic"), log=lambda s: None)
+    ds = xr.open_dataset(tmp_path / "symplectic" / "sim.nc")
+    assert ds.attrs["status"] == "complete" and ds.time.values[-1] == pytest.approx(0.1)
+    gained = ds.energy_kinetic.values - ds.energy_kinetic.values[0] - ds.energy_work.values
+    assert gained.max() <= 1e-12 * sim.guard.energy.scale

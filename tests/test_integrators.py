@@ -149,6 +149,36 @@ def test_acoustic_mode_grows_as_the_explicit_midpoint_rule() -> None:
     assert math.hypot(1e3 * (g["rho"][0] - 1.0), g["u"][0]) ** (1.0 / steps) > growth
 
 
+def reset_cycle(z: float, euler_every: int) -> np.ndarray:
+    """The Verlet scheme on the sound wave drho/dt = - z v, dv/dt = z rho (dt = 1) as a linear map of
+    (rho^n, v^n, rho^{n-1}, v^{n-1}): euler_every - 1 Verlet steps, then the Euler step."""
+    verlet = np.array([[0, -2 * z, 1, 0], [2 * z, 0, 0, 1], [1, 0, 0, 0], [0, 1, 0, 0]], dtype=float)
+    euler = np.array([[1, -z, 0, 0], [z, 1, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]], dtype=float)
+    return euler @ np.linalg.matrix_power(verlet, euler_every - 1)
+
+
+@pytest.mark.parametrize("euler_every", [1, 2, 5, 10, 40])
+def test_the_verlet_resets_feed_the_sound_waves(euler_every: int) -> None:
+    """The Euler step amplifies the rho-v coupling of a sound wave: on its own (euler_every = 1) by
+    |1 + i z| = sqrt(1 + z^2) per step, z = w dt. Between resets the Verlet leapfrog is neutral, and a
+    cycle of euler_every steps grows by the spectral radius of its linear map (reset_cycle), which
+    depends on how the reset meets the leapfrog's spurious mode, not monotonically on euler_every: at
+    z = 0.1 per step 5.0e-3, 1.0e-4, 7.7e-4, 3.6e-4, 7.3e-5 for 1, 2, 5, 10, 40 (the symplectic scheme:
+    z^4 / 8 = 1.25e-5). Only viscosity takes this energy out, which is why the Verlet runs of the
+    standing wave at Re = 200-2000 gained 8-150 times the wave's energy (docs/stability.md, "Energy
+    from nowhere"). Measured over 8 000 steps of the integrator's own kernel: the map's rate to 2 %."""
+    z, steps = 0.1, 8000
+    g = particles()
+    g["rho"][:] = g["rho_old"][:] = 1.0 + 1e-3
+    verlet_run(g, acoustic(1.0), z, steps, euler_every=euler_every)
+    growth = math.hypot(1e3 * (g["rho"][0] - 1.0), g["u"][0]) ** (1.0 / steps) - 1.0
+    cycle = np.abs(np.linalg.eigvals(reset_cycle(z, euler_every))).max() ** (1.0 / euler_every) - 1.0
+    assert growth == pytest.approx(cycle, rel=0.02)
+    if euler_every == 1:
+        assert cycle == pytest.approx(math.sqrt(1.0 + z * z) - 1.0, rel=1e-12)
+    assert growth > 5.0 * z**4 / 8.0
+
+
 def test_density_update_is_second_order() -> None:
     """rho' = - lam rho to t = 1 (lam = 2): the Pade update's error falls 4x per halving of dt."""
     lam = 2.0
