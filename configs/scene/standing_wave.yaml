@@ -29,8 +29,10 @@ viscosity:
 # the gauges over 0.15 s agree with euler_every = 1 and 2 to 0.1 mm (measured, dx = 2.5 mm). Hence the
 # integrator verlet_euler5 above; integrator=symplectic has no spurious mode and needs no resets.
 # At low viscosity verlet_euler5 goes wrong: at Re = 2000 (fluid.nu = 4.95e-5) the kinetic energy grew to
-# 7.7-73 times the wave's own energy by t = 1 s, the guard's checks all holding (session 34). Run
-# integrator=symplectic there (docs/validation.md, the numerical damping floor).
+# 7.7-73 times the wave's own energy by t = 1 s, the guard's checks all holding (session 34). Since
+# session 35 the energy check stops the traditional run (at 0.6 s); the improved one's growth (9 E0 by
+# 1.3 s) stays under it. Run integrator=symplectic there (docs/validation.md, the numerical damping
+# floor; docs/stability.md, energy from nowhere).
 
 # as in still_tank: the square start lattice is quiet at h = 1.2 dx
 kernel:
