@@ -33,7 +33,7 @@ The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the s
 0.0011 of that scale (session 35: particle shifting in its first 10 ms, case 1 at fill 0.1, dx = 6 mm).
 The Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4,
 6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding:
-the default stops six of those nine runs, the old one stopped one (docs/stability.md, "Energy from
+the default stops seven of those ten runs, the old one stopped one (docs/stability.md, "Energy from
 nowhere").
 """
 from __future__ import annotations
