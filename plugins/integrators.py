@@ -126,6 +126,10 @@ class Verlet(AdaptiveStep):
     central-difference (leapfrog) way, which is stable for the acoustic rho-v coupling; a kick-drift-kick
     scheme that kicks rho and v together is not. A diffusion term in drho/dt must be evaluated at
     rho^{n-1} (``rho_old``) to be stable in this leapfrog (correction ``diffusion``, plugins/diffusion.py).
+    The Euler step amplifies a sound wave by sqrt(1 + z^2), z = c k dt, and a reset cycle by its spectral
+    radius, which is not monotonic in ``euler_every``; only viscosity takes that energy out, so at low
+    viscosity without artificial viscosity the scheme gains energy (docs/stability.md, "Energy from
+    nowhere"; tests/test_integrators.py).
     Time step (REFERENCE.md section 2; Monaghan 1992):
     dt = min(C_cfl h / (c0 + |v|max), C_f sqrt(h / |a|max), C_v h^2 / nu), capped by dt_max.
     """

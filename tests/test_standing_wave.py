@@ -227,6 +227,32 @@ def weak_waves(tmp_path_factory):
             for method in ("traditional", "improved")}
 
 
+def test_the_energy_guard_stops_the_scene_s_verlet_at_low_viscosity(tmp_path) -> None:
+    """The same wave with the scene's own integrator (verlet_euler5), traditional SPH: the Euler steps feed
+    sound waves that this viscosity does not take out (docs/stability.md, "Energy from nowhere"), and the
+    guard's energy check stops the run once the fluid holds more than its stored energy plus 0.005
+    M (g d + v_ref^2), with the Verlet plugin's hint. Measured (session 35): stopped at t = 0.636 s with
+    the kinetic energy at 17 E0, E0 = rho0 g a^2 W / 4 the wave's own; the file keeps the last good frame."""
+    import xarray as xr
+
+    from conftest import make_config
+    from sphframe import runner
+    from sphframe.guard import SimulationError
+
+    nu = math.sqrt(G * 0.1**3) / RE_WEAK
+    cfg = make_config("scene=standing_wave", "method=traditional", f"fluid.nu={nu}", "run.progress=false")
+    with pytest.raises(SimulationError) as info:
+        runner.run(cfg, str(tmp_path), log=lambda s: None)
+    msg = str(info.value)
+    assert msg.startswith("stability guard: energy grew: ") and "Hint: the Verlet scheme's Euler step" in msg
+    t_stop = float(msg.split(", at t = ")[1].split(" s")[0])
+    assert 0.4 < t_stop < 1.0, msg
+    ds = xr.open_dataset(tmp_path / "sim.nc")
+    e0 = 1000.0 * G * 0.005**2 * 0.1 / 4.0
+    assert ds.attrs["status"].startswith("stopped: stability guard: energy grew")
+    assert ds.energy_kinetic.values[-1] > 5.0 * e0
+
+
 def fitted_wave(sim, ds) -> tuple[float, float, complex]:
     """(omega, gamma) of the damped cosine fitted to the gauges' cos(k x) amplitude over the whole run,
     and the viscous root s = -gamma + i omega of the run's k, g, nu and d (viscous_wave_root)."""
