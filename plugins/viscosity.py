@@ -35,9 +35,9 @@ def laminar_term(rho0: float, nu: float, h: float, free_slip: bool = False, extr
              f"lv = 4.0 * m_j * visc_mu2 * (xij * gx + yij * gy) / (rs * rs * (r2 + visc_eta2))\n"
              f"acc_x += lv * {du}\nacc_y += lv * {dv}\n")
     # j's share: the same scalar with m_i (x_ji . grad_j W_ji = x_ij . grad_i W_ij), times v_ji = -v_ij
-    force_j = (f"rs_j = rho_i + rho_j\n"
-               f"lv_j = 4.0 * m_i * visc_mu2 * (xij * gx + yij * gy) / (rs_j * rs_j * (r2 + visc_eta2))\n"
-               f"acc_x -= lv_j * uij\nacc_y -= lv_j * vij\n")
+    force_j = ("rs_j = rho_i + rho_j\n"
+               "lv_j = 4.0 * m_i * visc_mu2 * (xij * gx + yij * gy) / (rs_j * rs_j * (r2 + visc_eta2))\n"
+               "acc_x -= lv_j * uij\nacc_y -= lv_j * vij\n")
     pair_j = force_j
     if free_slip:
         pair_j = "if kind_i == 0:\n" + textwrap.indent(force_j, "    ")

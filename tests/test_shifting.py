@@ -116,7 +116,6 @@ def test_shifting_evens_out_a_jittered_lattice(config) -> None:
 def test_water_at_rest_is_not_shifted(config) -> None:
     """dr = - A h |v| dt grad C is zero at |v| = 0, even on a disturbed lattice."""
     sim = still_tank(config, 0.2)
-    f = sim.state.fields
     shift_repeatedly(sim, 0.0, 1)
     x, y = sim.state.by_pid("x"), sim.state.by_pid("y")
     shift_repeatedly(sim, 0.0, 3)

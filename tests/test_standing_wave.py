@@ -102,9 +102,9 @@ def test_viscous_root_reduces_to_lamb_and_fits_the_wu_curve() -> None:
     non-modal transient), the method's own bias."""
     from plugins.validations import fit_damped_cosine, reference_table, viscous_wave_root
 
-    for re in (2000.0, 20000.0):
-        s = viscous_wave_root(math.pi, 1.0, 1.0 / re)
-        assert -s.real == pytest.approx(2 * math.pi**2 / re, rel=0.05 if re == 2000 else 0.015)
+    for reynolds in (2000.0, 20000.0):
+        s = viscous_wave_root(math.pi, 1.0, 1.0 / reynolds)
+        assert -s.real == pytest.approx(2 * math.pi**2 / reynolds, rel=0.05 if reynolds == 2000 else 0.015)
         assert s.imag == pytest.approx(math.sqrt(math.pi), rel=1e-3)
     s = viscous_wave_root(math.pi, 1.0, 0.05)
     k, nu = math.pi, 0.05  # Newton's method converged on the relation of its docstring (the limits above and
