@@ -9,7 +9,7 @@ from numba import njit, prange
 from sphframe.codegen import Term
 from sphframe.lattice import plate_interior, plate_outline, plate_outline_normals, wall_layers
 from plugins.geometries import Plate
-from plugins.repulsion_energy import normal_potential, radial_potential
+from plugins.repulsion_energy import term_potential
 from sphframe.registry import Param, Plugin, register
 from sphframe.state import WALL_DUMMY, WALL_DYNAMIC, WALL_REPULSIVE
 
@@ -32,7 +32,11 @@ class Boundary(Plugin):
     def stored_energy(self, fields: dict, c0: float, dx: float, h: float, theta: float) -> float:
         """Potential energy (J/m) that the scheme's conservative wall forces hold in the state ``fields``
         (the tank turned by ``theta``), which the energy budget lets the fluid take (sphframe/energy.py):
-        0 unless the scheme has a repulsive force (plugins/repulsion_energy.py)."""
+        that of its repulsive force term, from the term's own constants (plugins/repulsion_energy.py);
+        0 without one."""
+        for term in self.terms(c0, dx, h):
+            if term.name == "repulsive_force":
+                return term_potential(fields, WALL_REPULSIVE, term.constants, theta)
         return 0.0
 
     def dummy_p_min(self) -> float:
@@ -160,10 +164,6 @@ def repulsive_term(c0: float, dx: float, h: float, coefficient: float = 0.01, cu
     )
 
 
-NORMAL_BACK = 0.5   # the normal profile acts from dx/2 behind the wall line ...
-NORMAL_D_MIN = 0.1  # ... with its distance floored at dx/10
-
-
 def normal_repulsive_term(c0: float, dx: float, h: float, coefficient: float, cutoff: float,
                           approach_gain: float, spacing: float) -> Term:
     """The repulsive force of :func:`repulsive_term` measured along the wall normal (cdsbt
@@ -205,7 +205,7 @@ def normal_repulsive_term(c0: float, dx: float, h: float, coefficient: float, cu
         accumulators={"acc_x": "ax", "acc_y": "ay"},
         constants={"rep_range": cutoff * dx, "rep_inv_h": 1.0 / (0.75 * h), "rep_coef": coefficient * c0 * c0,
                    "rep_gain": approach_gain, "rep_c": 1.0, "rep_s": 0.0, "rep_spacing": spacing * dx,
-                   "rep_back": -NORMAL_BACK * dx, "rep_dmin": NORMAL_D_MIN * dx},
+                   "rep_back": -0.5 * dx, "rep_dmin": 0.1 * dx},
     )
 
 
@@ -381,15 +381,6 @@ class CoupledDynamicBoundary(Boundary):
     def interpolation(self) -> Term | None:
         return interpolation_term(self.p["hydrostatic"])
 
-    def stored_energy(self, fields: dict, c0: float, dx: float, h: float, theta: float) -> float:
-        k_c0sq = self.p["coefficient"] * c0 * c0
-        if k_c0sq == 0:
-            return 0.0
-        if self.p["profile"] == "normal":
-            return normal_potential(fields, WALL_REPULSIVE, k_c0sq, self.p["normal_cutoff"] * dx, 1.0 / (0.75 * h),
-                                    -NORMAL_BACK * dx, self.p["spacing"] * dx, NORMAL_D_MIN * dx, theta)
-        return radial_potential(fields, WALL_REPULSIVE, k_c0sq, self.p["cutoff"] * dx, 1.0 / (0.75 * h))
-
     def no_suction_kind(self) -> int | None:
         return WALL_DUMMY if self.p["clamp"] else None
 
@@ -408,8 +399,6 @@ class RepulsiveBoundary(Boundary):
     params = (Param("spacing", float, 0.5, "spacing of the repulsive particles in units of dx", low=0.25, high=1.0),)
     walls_continuity = False
     has_repulsive = True
-    coefficient = 0.01  # k and r_c / dx of the secondary sources (repulsive_term)
-    cutoff = 1.5
 
     def wall_particles(self, poly: np.ndarray, dx: float, open_edges: tuple[int, ...],
                        plates: Sequence[Plate] = (), period_x: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -421,7 +410,4 @@ class RepulsiveBoundary(Boundary):
         return xy, np.full(len(xy), WALL_REPULSIVE, dtype=np.int64), nrm
 
     def terms(self, c0: float, dx: float, h: float) -> list[Term]:
-        return [repulsive_term(c0, dx, h, self.coefficient, self.cutoff)]
-
-    def stored_energy(self, fields: dict, c0: float, dx: float, h: float, theta: float) -> float:
-        return radial_potential(fields, WALL_REPULSIVE, self.coefficient * c0 * c0, self.cutoff * dx, 1.0 / (0.75 * h))
+        return [repulsive_term(c0, dx, h)]

@@ -15,9 +15,9 @@ gradient). The contact term beta u_n^2 acts only while a particle closes in and 
 it stores nothing.
 
 A lattice laid out next to a sloping wall puts fluid particles inside the cut-off, and the force
-gives that energy to the water as it starts (case 1 at fill 0.1, dx = 6 mm, cdsbt: E_rep = 0.0018 of
+gives that energy to the water as it starts (case 1 at fill 0.1, dx = 2.88 mm, cdsbt: E_rep = 0.0018 of
 M (g d + v_ref^2), 4.6 times the elastic energy; the repulsive-only wall, whose cut-off 1.5 dx holds
-the whole first row: 0.017 of it, session 35). Evaluated once per run, at the start, by a brute-force
+the whole first row, in section A with its baffle at dx = 6 mm: 0.017 of it, session 35). Evaluated once per run, at the start, by a brute-force
 scan over fluid and repulsive particles in fixed chunks (the sum does not depend on the thread count).
 """
 from __future__ import annotations
@@ -49,32 +49,11 @@ def potential_table(k_c0sq: float, cutoff: float, inv_h: float, d_min: float = 0
 
 
 @njit(cache=True, parallel=True)
-def radial_potential_sums(x, y, m, kind, rep, cutoff, step, phi, out):
-    """out[c] = sum over fluid particles i of chunk c of m_i sum_j phi(r_ij), j in ``rep`` (the repulsive
-    particles' indices)."""
-    n = x.shape[0]
-    nch = out.shape[0]
-    size = (n + nch - 1) // nch
-    last = phi.shape[0] - 1
-    for c in prange(nch):
-        total = 0.0
-        for i in range(c * size, min(n, (c + 1) * size)):
-            if kind[i] != 0:
-                continue
-            for j in rep:
-                r = np.sqrt((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2)
-                if r < cutoff:
-                    q = r / step
-                    k = min(int(q), last - 1)
-                    w = q - k
-                    total += m[i] * ((1.0 - w) * phi[k] + w * phi[k + 1])
-        out[c] = total
-
-
-@njit(cache=True, parallel=True)
-def normal_potential_sums(x, y, m, kind, rep, nx, ny, cutoff, back, spacing, step, phi, force_min, d_min, out):
-    """out[c] = sum over fluid particles i of chunk c of m_i sum_j phi_n(d) (1 - t / s) over the normal
-    profile's window back < d < cutoff, t < spacing; below d_min the force is constant (force_min)."""
+def potential_sums(x, y, m, kind, rep, along_normal, nx, ny, cutoff, back, spacing, step, phi, force_min, d_min,
+                   out):
+    """out[c] = sum over fluid particles i of chunk c of m_i sum_j phi, j in ``rep`` (the repulsive
+    particles' indices). Radial: phi(r_ij) for r_ij < cutoff. Along the normal (nx, ny): phi_n(d)
+    (1 - t / s) over the window back < d < cutoff, t < spacing, the force constant (force_min) below d_min."""
     n = x.shape[0]
     nch = out.shape[0]
     size = (n + nch - 1) // nch
@@ -87,15 +66,24 @@ def normal_potential_sums(x, y, m, kind, rep, nx, ny, cutoff, back, spacing, ste
             for j in rep:
                 xij = x[i] - x[j]
                 yij = y[i] - y[j]
-                d = xij * nx[j] + yij * ny[j]
-                t = abs(xij * ny[j] - yij * nx[j])
-                if back < d < cutoff and t < spacing:
+                if along_normal:
+                    d = xij * nx[j] + yij * ny[j]
+                    t = abs(xij * ny[j] - yij * nx[j])
+                    if not (back < d < cutoff and t < spacing):
+                        continue
                     dd = max(d, d_min)
-                    q = dd / step
-                    k = min(int(q), last - 1)
-                    w = q - k
-                    pot = (1.0 - w) * phi[k] + w * phi[k + 1] + force_min * (dd - d)
-                    total += m[i] * pot * (1.0 - t / spacing)
+                    weight = 1.0 - t / spacing
+                    below = force_min * (dd - d)
+                else:
+                    dd = np.sqrt(xij * xij + yij * yij)
+                    if dd >= cutoff:
+                        continue
+                    weight = 1.0
+                    below = 0.0
+                q = dd / step
+                k = min(int(q), last - 1)
+                w = q - k
+                total += m[i] * weight * ((1.0 - w) * phi[k] + w * phi[k + 1] + below)
         out[c] = total
 
 
@@ -104,7 +92,9 @@ def radial_potential(fields: dict, rep_kind: int, k_c0sq: float, cutoff: float, 
     step, phi = potential_table(k_c0sq, cutoff, inv_h)
     out = np.zeros(N_CHUNKS)
     rep = np.flatnonzero(fields["kind"] == rep_kind)
-    radial_potential_sums(fields["x"], fields["y"], fields["m"], fields["kind"], rep, cutoff, step, phi, out)
+    none = np.empty(0)
+    potential_sums(fields["x"], fields["y"], fields["m"], fields["kind"], rep, False, none, none, cutoff, 0.0, 0.0,
+                   step, phi, 0.0, 0.0, out)
     return float(out.sum())
 
 
@@ -118,6 +108,19 @@ def normal_potential(fields: dict, rep_kind: int, k_c0sq: float, cutoff: float, 
     ny = s * fields["nx_ref"] + c * fields["ny_ref"]
     out = np.zeros(N_CHUNKS)
     rep = np.flatnonzero(fields["kind"] == rep_kind)
-    normal_potential_sums(fields["x"], fields["y"], fields["m"], fields["kind"], rep, nx, ny, cutoff, back,
-                          spacing, step, phi, force_min, d_min, out)
+    potential_sums(fields["x"], fields["y"], fields["m"], fields["kind"], rep, True, nx, ny, cutoff, back, spacing,
+                   step, phi, force_min, d_min, out)
     return float(out.sum())
+
+
+def term_potential(fields: dict, rep_kind: int, constants: dict[str, float], theta: float) -> float:
+    """E_rep (J/m) of a repulsive force term, read from the constants its pair code uses
+    (plugins/boundaries.py: ``rep_coef`` = k c0^2, ``rep_range``, ``rep_inv_h``; the normal profile's
+    ``rep_back``, ``rep_spacing``, ``rep_dmin``), so the potential is that of the force the run applies."""
+    k_c0sq = constants["rep_coef"]
+    if k_c0sq == 0:
+        return 0.0
+    if "rep_back" in constants:
+        return normal_potential(fields, rep_kind, k_c0sq, constants["rep_range"], constants["rep_inv_h"],
+                                constants["rep_back"], constants["rep_spacing"], constants["rep_dmin"], theta)
+    return radial_potential(fields, rep_kind, k_c0sq, constants["rep_range"], constants["rep_inv_h"])
