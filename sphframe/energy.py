@@ -30,7 +30,7 @@ check and output frame). Corrections that move particles or reset densities with
 
 The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.005 by default
 (0.05 without the stores before session 35). The largest gain beyond them measured in sound runs is
-0.0011 of that scale (session 35: particle shifting in its first 10 ms, case 1 at fill 0.1, dx = 6 mm).
+0.0011 of that scale (session 35: particle shifting in its first 10 ms, case 1 at fill 0.1, dx = 2.88 mm).
 The Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4,
 6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding:
 the default stops seven of those ten runs, the old one stopped one (docs/stability.md, "Energy from
