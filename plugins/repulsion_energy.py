@@ -30,7 +30,9 @@ N_CHUNKS = 64
 
 
 def force_profile(r: np.ndarray, inv_h: float) -> np.ndarray:
-    """f(gamma) of the repulsive force, gamma = r inv_h (the F_GAMMA code of plugins/boundaries.py)."""
+    """f(gamma) of the repulsive force, gamma = r inv_h: a numpy text of the F_GAMMA code of
+    plugins/boundaries.py (tests/test_repulsion_energy.py holds the generated force to this potential's
+    gradient)."""
     g = np.asarray(r, dtype=np.float64) * inv_h
     return np.where(g <= 2.0 / 3.0, 2.0 / 3.0,
                     np.where(g <= 1.0, 2.0 * g - 1.5 * g * g, np.where(g < 2.0, 0.5 * (2.0 - g) ** 2, 0.0)))

@@ -112,3 +112,72 @@ def test_the_wall_potential_accounts_for_a_repulsive_wall_s_start(tmp_path) -> N
     assert gained.max() > 2 * sim.run_cfg["guard_energy_tolerance"]
     assert budget.wall0 / budget.scale > gained.max()
     assert ds.attrs["status"] == "complete"
+
+
+@pytest.mark.parametrize("boundary", ["cdsbt_radial", "cdsbt_normal", "repulsive"])
+def test_the_applied_force_is_the_potential_s_gradient(config, boundary: str) -> None:
+    """The force the generated pair loop applies (the F_GAMMA code of plugins/boundaries.py) against
+    -grad E_wall / m_i, E_wall from :meth:`Boundary.stored_energy` (the numpy ``force_profile`` and the
+    table of plugins/repulsion_energy.py): central differences of E_wall under a move of one particle
+    by 1e-3 dx. The still tank's first fluid row, at rest (no contact term), spread over one spacing of
+    the repulsive particles and over heights 0.11-0.65 dx above the floor's repulsive particles, which
+    puts gamma on all three pieces of f for the repulsive-only wall's cut-off, on the first one or two
+    for cdsbt's (the normal profile's d_min = 0.1 dx kink is left out of the differences' reach).
+    Radial profile (cdsbt with its cut-off dx / sqrt 2, and the repulsive-only wall's 1.5 dx): both
+    components, each pair's force central, a gradient. Normal profile: the normal component (the
+    tangential weight 1 - t / s makes the force not quite a gradient, plugins/repulsion_energy.py).
+    The normal component within 1e-3 relative (measured at most 1.1e-4: the table's and the
+    differences' error), the tangential within 1e-4 of the row's largest force (measured 3.5e-5; it
+    nearly cancels between neighbours). A change of 1-2 % in any one piece of f fails it (checked).
+    """
+    from sphframe.codegen import build_pass
+    from sphframe.simulation import Simulation
+
+    method, *profile = boundary.split("_")
+    overrides = ["scene=still_tank", "scene.probes=[]"]
+    if method == "cdsbt":
+        overrides += ["method=improved", f"boundary.profile={profile[0]}"]
+    else:
+        overrides += ["method=traditional", "boundary=repulsive"]
+    sim = Simulation.build(config(*overrides))
+    f, d = sim.state.fields, sim.derived
+    fluid, rep = f["kind"] == 0, f["kind"] == WALL_REPULSIVE
+    width = sim.plugins["geometry"].p["width"]
+    floor_y = f["y"][rep & (f["x"] > 0.3 * width) & (f["x"] < 0.7 * width)].min()
+    row = np.flatnonzero(fluid & (f["y"] < f["y"][fluid].min() + 0.1 * d.dx)
+                         & (f["x"] > 3 * d.dx) & (f["x"] < width - 4 * d.dx))[:24]
+    x0 = np.floor(f["x"][row].min() / d.dx) * d.dx
+    phase = np.arange(len(row)) / len(row)
+    f["x"][row] = x0 + (3.0 * np.arange(len(row)) + phase) * d.dx  # far apart: no fluid pair matters here
+    f["y"][row] = floor_y + (0.11 + 0.54 * phase) * d.dx
+    heights = f["y"][row].copy()
+    f["u"][:] = 0.0
+    f["v"][:] = 0.0
+    sim.graph.get("neighbour_search").run()
+    f = sim.state.fields  # the search sorts the particles by cell
+    moved = np.flatnonzero(np.isin(f["y"], heights) & (f["kind"] == 0))
+    assert len(moved) == len(row)
+    for name in ("ax", "ay"):
+        f[name][:] = 0.0
+    bnd, kernel = sim.plugins["boundary"], sim.plugins["kernel"]
+    npass = build_pass("test_repulsion_gradient", bnd.terms(d.c0, d.dx, d.h), kernel.w_func, kernel.dwdr_func,
+                       False, 0)
+    npass.bind(f, sim.grid, d.h, kernel.sigma(d.h, 2), d.support**2)()
+    applied = np.stack([f["ax"][moved], f["ay"][moved]], axis=1)
+
+    eps = 1e-3 * d.dx
+    energy = lambda: bnd.stored_energy(f, d.c0, d.dx, d.h, 0.0)
+    gradient = np.zeros_like(applied)
+    for k, i in enumerate(moved):
+        for axis, name in enumerate(("x", "y")):
+            f[name][i] += eps
+            up = energy()
+            f[name][i] -= 2 * eps
+            down = energy()
+            f[name][i] += eps
+            gradient[k, axis] = -(up - down) / (2 * eps * f["m"][i])
+    scale = np.abs(applied[:, 1]).max()
+    assert (applied[:, 1] > 0).sum() >= len(moved) // 2 and (applied[:, 1] >= 0).all()  # pushed up, or out of reach
+    np.testing.assert_allclose(gradient[:, 1], applied[:, 1], rtol=1e-3, atol=1e-6 * scale)
+    if profile != ["normal"]:
+        np.testing.assert_allclose(gradient[:, 0], applied[:, 0], rtol=0, atol=1e-4 * scale)
