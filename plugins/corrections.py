@@ -391,6 +391,10 @@ class ParticleShifting(Correction):
         Param("max_step", float, 0.1, "largest shift in one step, in units of dx", low=0.0, low_open=True, high=1.0),
     )
     persistent_fields = {"shift_surface": 1.0}  # 1: nobody is shifted in the first step, before div r is known
+    # measured, sound runs (session 35/36, docs/stability.md): 1.1e-3 beyond the stores in case 1 at fill 0.1,
+    # dx = 2.88 mm, within 12 ms; with the guard's 0.001 the allowance keeps 4.5 times that
+    energy_allowance = 0.004
+    energy_allowance_reason = "particle shifting moves particles without a force"
 
     def stability_hint(self, check: str, selected: Sequence[str] = ()) -> str:
         """Density out of band with shifting and without the spray floor: spray thrown off the water kept

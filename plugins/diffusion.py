@@ -132,6 +132,10 @@ class DensityDiffusion(Correction):
     """
 
     name = "diffusion"
+    # measured, sound runs (session 35/36, docs/stability.md): 3.1e-4 beyond the stores in case 1 at fill
+    # 0.1, dx = 2.88 mm, within 7 ms; with the guard's 0.001 the allowance keeps 6.5 times that
+    energy_allowance = 0.001
+    energy_allowance_reason = "density diffusion changes densities without a force"
     params = (
         Param("delta", float, 0.1, "delta of the diffusion term (Molteni & Colagrossi 2009, DualSPHysics: 0.1)",
               low=0.0, high=1.0),

@@ -25,16 +25,19 @@ that work is not summed here, and the slack grows by M U^2 / 2 instead, the kine
 fluid at the wall's speed (the steady Couette profile holds a third of it). The same budget holds
 whichever frame the run uses: v_rel = v - V_O - omega x r in an inertial run; the run's own
 velocities in a tank-frame run. W is integrated by the trapezoidal rule between updates (every guard
-check and output frame). Corrections that move particles or reset densities without a force
-(shifting, density re-initialisation) are outside this balance; what they add shows as a gain.
+check and output frame). Corrections that move particles or change densities without a force
+(shifting, density diffusion, density re-initialisation) are outside this balance; what they add shows
+as a gain.
 
-The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.005 by default
-(0.05 without the stores before session 35). The largest gain beyond them measured in sound runs is
-0.0011 of that scale (session 35: particle shifting in its first 10 ms, case 1 at fill 0.1, dx = 2.88 mm).
-The Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4,
-6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding:
-the default stops seven of those ten runs, the old one stopped one (docs/stability.md, "Energy from
-nowhere").
+The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.001 by default
+(0.005 in session 35; 0.05 without the stores before), plus the energy_allowance of each selected
+plugin that acts outside the balance (Plugin.energy_allowance: particle shifting 0.004, density
+diffusion 0.001). The largest gains beyond the stores measured in sound runs are 1.1e-3 of that scale
+with shifting, 3.1e-4 with diffusion and 1.7e-4 without either (case 1 at fill 0.1, dx = 2.88 mm, in
+its first 12 ms; sessions 35-36, docs/stability.md). The Verlet scheme's Euler resets at low viscosity
+grew a standing wave (E0 = rho0 g a^2 W / 4, 6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond
+the stores, with every other check holding: the default stops all ten of those runs, session 35's seven,
+the one before it one (docs/stability.md, "Energy from nowhere").
 """
 from __future__ import annotations
 

@@ -82,13 +82,18 @@ class Guard:
     """The guard stage's state: wall line, snapshot buffers and the last good time."""
 
     def __init__(self, sim: "Simulation", every: int, band: float, energy_tolerance: float = 0.0) -> None:
+        """``energy_tolerance``: run.guard_energy_tolerance (0: no energy check); the check allows it plus
+        the ``energy_allowance`` of each selected plugin that acts outside the balance."""
         from sphframe.energy import EnergyBudget
         from sphframe.lattice import outward_normals
 
         self.sim = sim
         self.every = every
         self.band = band
-        self.energy_tolerance = energy_tolerance
+        self.energy_allowances = [(pl, pl.energy_allowance) for pl in sim.selected_plugins()
+                                  if energy_tolerance > 0 and pl.energy_allowance > 0]
+        self.energy_tolerance = energy_tolerance + sum(a for _, a in self.energy_allowances)
+        self.energy_base_tolerance = energy_tolerance
         self.energy = EnergyBudget(sim) if energy_tolerance > 0 else None
         self.saved_energy = (0.0, 0.0, 0.0, math.nan)
         geom = sim.plugins["geometry"]
@@ -135,9 +140,16 @@ class Guard:
                                  f"{e.kinetic0:.6g} J/m plus the work of gravity and the excitation {e.work:.6g} J/m "
                                  f"plus the energy its start stored (elastic {e.elastic0:.6g} J/m, wall "
                                  f"{e.wall0:.6g} J/m) by {e.excess:.3g} of "
-                                 f"M (g d + v_ref^2) = {e.scale:.6g} J/m (allowed: run.guard_energy_tolerance = "
-                                 f"{self.energy_tolerance:g})", -1, st.step, st.t)
+                                 f"M (g d + v_ref^2) = {e.scale:.6g} J/m (allowed: {self.energy_allowed()})",
+                                 -1, st.step, st.t)
         return None
+
+    def energy_allowed(self) -> str:
+        """What the energy check allows, and where each part comes from."""
+        parts = [f"run.guard_energy_tolerance = {self.energy_base_tolerance:g}"]
+        parts += [f"{a:g} for {pl.kind} {pl.name!r} ({pl.energy_allowance_reason})" for pl, a in self.energy_allowances]
+        total = f" = {self.energy_tolerance:g}" if self.energy_allowances else ""
+        return " + ".join(parts) + total
 
     # ----------------------------------------------------------- snapshots
     def save(self) -> None:

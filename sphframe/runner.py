@@ -137,7 +137,7 @@ def _run_built(sim: Simulation, cfg: dict[str, Any], out_dir: str, log: Callable
                 series = {"energy_kinetic": budget.kinetic, "energy_work": budget.work}
                 if writer.frames == 0:  # the budget's constants, for K - K(0) - W - E_el(0) - E_wall(0)
                     writer.set_attrs({"energy_elastic_initial": budget.elastic0, "energy_wall_initial": budget.wall0,
-                                      "energy_scale": budget.scale})
+                                      "energy_scale": budget.scale, "energy_tolerance": s.guard.energy_tolerance})
             writer.write_frame(st.t, st.step, {k: st.by_pid(k) for k in ("x", "y", "u", "v", "p", "rho")},
                                (th, ddx, ddy), series)
 

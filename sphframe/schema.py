@@ -63,9 +63,10 @@ RUN_PARAMS = (
     Param("guard_every", int, 20, "stability guard: check the fluid every N steps; 0 turns it off", low=0),
     Param("guard_density_band", float, 0.3, "stability guard: largest allowed |rho/rho0 - 1|",
           low=0.0, high=1.0, low_open=True),
-    Param("guard_energy_tolerance", float, 0.005, "stability guard: largest allowed growth of the fluid's energy "
+    Param("guard_energy_tolerance", float, 0.001, "stability guard: largest allowed growth of the fluid's energy "
           "beyond its initial value plus the work of gravity and the excitation plus the energy its start "
-          "stored (elastic, a repulsive wall's potential), over M (g d + v_ref^2) (0: not checked)", low=0.0),
+          "stored (elastic, a repulsive wall's potential), over M (g d + v_ref^2), on top of the allowance of a "
+          "correction that acts outside that balance (shifting 0.004, diffusion 0.001) (0: not checked)", low=0.0),
 )
 
 MIN_CELLS_DEPTH = 4

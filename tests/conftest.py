@@ -96,10 +96,10 @@ MODULE_SECONDS = {
     "test_stability.py": 370, "test_study.py": 150, "test_couette.py": 125, "test_sloshing.py": 121,
     "test_loads.py": 112, "test_cdsbt.py": 98, "test_diffusion.py": 93, "test_output.py": 83,
     "test_sweeps.py": 71, "test_still_tank.py": 71, "test_nothing_lost.py": 63, "test_poiseuille.py": 46,
-    "test_plot.py": 44, "test_integrators.py": 44, "test_guard.py": 40, "test_pairs_once.py": 34,
+    "test_plot.py": 44, "test_integrators.py": 44, "test_guard.py": 75, "test_pairs_once.py": 34,
     "test_standing_wave.py": 41, "test_config_errors.py": 28, "test_dam_break.py": 21,
     "test_neighbour_list.py": 18, "test_gauges.py": 16, "test_graph.py": 10, "test_corrections.py": 10,
-    "test_repulsion_energy.py": 10,  # session 35's estimate, not measured on a clean clone
+    "test_repulsion_energy.py": 14,  # session 36: 8 tests in about 14 s, an estimate, not measured on a clean clone
 }
 
 

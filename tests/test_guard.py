@@ -236,8 +236,9 @@ def test_energy_from_the_verlet_resets_stops_a_weakly_viscous_wave(config, tmp_p
     wave by sqrt(1 + z^2) (z = c k dt; tests/test_integrators.py), faster than the viscosity damps it:
     the kinetic energy passed twice the wave's own, E0 = rho0 g a^2 W / 4, at t = 0.031 s and 150 E0 by
     1 s, the density band and the tank holding (session 35). The energy check stops it: the fluid gained
-    more than the elastic energy it started with (3.6 E0) plus 0.005 M (g d + v_ref^2) (16 E0); the
-    previous 0.05 of that scale without the elastic term (158 E0) never did within 1 s. The stop comes
+    more than the elastic energy it started with (3.6 E0) plus 0.001 M (g d + v_ref^2) (3.2 E0; measured,
+    session 36: at t = 0.023 s); the 0.05 of that scale without the elastic term before session 35 (158
+    E0) never did within 1 s. The stop comes
     with the Verlet plugin's hint. The symplectic scheme runs the same wave through, the fluid's energy below
     its initial value plus the work of gravity at every frame."""
     from sphframe import runner
@@ -263,3 +264,65 @@ def test_energy_from_the_verlet_resets_stops_a_weakly_viscous_wave(config, tmp_p
     assert ds.attrs["status"] == "complete" and ds.time.values[-1] == pytest.approx(0.1)
     gained = ds.energy_kinetic.values - ds.energy_kinetic.values[0] - ds.energy_work.values
     assert gained.max() <= 1e-12 * sim.guard.energy.scale
+
+
+WAVE_GROWTHS = {  # (Re, Euler step every N steps, method): where the energy check stopped it (session 36)
+    "traditional_Re500_N2": (500.0, 2, "traditional", 0.870),
+    "improved_Re2000_N5": (2000.0, 5, "improved", 0.791),
+}
+
+
+@pytest.mark.parametrize("growth", sorted(WAVE_GROWTHS))
+def test_the_energy_check_stops_the_slow_growths_of_the_verlet_resets(config, tmp_path, growth: str) -> None:
+    """Two of the three growing standing waves that the tolerance of session 35 (0.005 of
+    M (g d + v_ref^2) on top of the stores) let through (docs/stability.md, "Energy from nowhere"):
+    traditional SPH at Re = sqrt(g W^3) / nu = 500 with an Euler step every 2 steps, 8.5 E0 by 1 s and
+    0.0014 of the scale beyond the stores; the improved method at Re = 2000 every 5 steps, 9.3 E0 by
+    1.3 s (E0 = rho0 g a^2 W / 4, the wave's own energy). The third, Re = 2000 every 20 steps, stopped
+    at 0.718 s. With the tolerance at 0.001 the check stops each within 1 s with the Verlet plugin's
+    hint: measured at t = 0.870 s and 0.791 s, at 7.1 E0 and 7.7 E0 (session 36). Asserted: stopped
+    within 0.1 s of that, and the file keeps the last good frame, at more than 5 E0."""
+    import math
+
+    from sphframe import runner
+
+    re, every, method, t_measured = WAVE_GROWTHS[growth]
+    nu = math.sqrt(9.81 * 0.1**3) / re
+    cfg = config("scene=standing_wave", f"method={method}", "integrator=verlet", f"integrator.euler_every={every}",
+                 f"fluid.nu={nu}", "run.t_end=1.0", "scene.output_dt=0.01", "run.progress=false")
+    with pytest.raises(SimulationError) as info:
+        runner.run(cfg, str(tmp_path), log=lambda s: None)
+    msg = str(info.value)
+    assert msg.startswith("stability guard: energy grew: ") and "Hint: the Verlet scheme's Euler step" in msg
+    assert "(allowed: run.guard_energy_tolerance = 0.001)" in msg
+    t_stop = float(msg.split(", at t = ")[1].split(" s")[0])
+    assert abs(t_stop - t_measured) < 0.1, msg
+    ds = xr.open_dataset(tmp_path / "sim.nc")
+    assert ds.attrs["energy_tolerance"] == 0.001
+    assert ds.energy_kinetic.values[-1] > 5.0 * 1000.0 * 9.81 * 0.005**2 * 0.1 / 4.0
+
+
+@pytest.mark.parametrize("corrections, allowed", [
+    ("[]", 0.001), ("[kgc,mls]", 0.001), ("[kgc,mls,shifting,spray]", 0.005), ("[kgc,mls,diffusion]", 0.002),
+    ("[diffusion,shifting]", 0.006)])
+def test_the_energy_check_allows_what_a_correction_adds_outside_the_balance(config, corrections: str,
+                                                                            allowed: float) -> None:
+    """Particle shifting moves particles and density diffusion changes densities without a force, so
+    what they add is outside the energy balance (sphframe/energy.py); each declares an allowance
+    (Plugin.energy_allowance: 0.004 and 0.001 of M (g d + v_ref^2), over 3 times the largest gain measured
+    in sound runs, 1.1e-3 and 3.1e-4, docs/stability.md) that the guard adds to
+    run.guard_energy_tolerance, 0.001 by default. The explanation and a stop's message name each part;
+    with the tolerance at 0 the check is off and no allowance is added."""
+    sim = Simulation.build(config("scene=still_tank", "method=improved", f"correction={corrections}"))
+    assert sim.guard.energy_tolerance == pytest.approx(allowed, abs=1e-15)
+    allowed_text = sim.guard.energy_allowed()
+    assert allowed_text.startswith("run.guard_energy_tolerance = 0.001")
+    for name, share, reason in (("shifting", "0.004", "particle shifting moves particles without a force"),
+                                ("diffusion", "0.001", "density diffusion changes densities without a force")):
+        named = f" + {share} for correction {name!r} ({reason})"
+        assert (named in allowed_text) == (name in corrections), allowed_text
+    guard_reason = next(s.reason for s in sim.graph.stages if s.name == "guard")
+    assert f"+ {allowed:g} M (g d + v_ref^2) ({allowed_text})" in guard_reason
+    off = Simulation.build(config("scene=still_tank", "method=improved", f"correction={corrections}",
+                                  "run.guard_energy_tolerance=0"))
+    assert off.guard.energy_tolerance == 0 and off.guard.energy is None

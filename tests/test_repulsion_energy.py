@@ -97,7 +97,7 @@ def test_the_wall_potential_accounts_for_a_repulsive_wall_s_start(tmp_path) -> N
     """Water at rest in section A with its baffle, walls of repulsive particles alone (cut-off 1.5 dx,
     k = 0.01, dx = 6 mm, t = 0.05 s). The lattice lays the first fluid row inside the cut-off, and the
     force pushes it off: the fluid gains 0.015 of M (g d + v_ref^2) beyond its initial kinetic energy,
-    the work of gravity and its elastic energy, more than the guard's 0.005 on top of them, so before
+    the work of gravity and its elastic energy, more than the guard's tolerance on top of them, so before
     session 35 (without the wall's store) the tightened guard stopped it. The wall's initial potential
     energy, 0.017 of the scale, accounts for all of it (measured: 0.0023 below). Traditional SPH."""
     from conftest import run_scene

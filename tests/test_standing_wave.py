@@ -230,9 +230,10 @@ def weak_waves(tmp_path_factory):
 def test_the_energy_guard_stops_the_scene_s_verlet_at_low_viscosity(tmp_path) -> None:
     """The same wave with the scene's own integrator (verlet_euler5), traditional SPH: the Euler steps feed
     sound waves that this viscosity does not take out (docs/stability.md, "Energy from nowhere"), and the
-    guard's energy check stops the run once the fluid holds more than its stored energy plus 0.005
-    M (g d + v_ref^2), with the Verlet plugin's hint. Measured (session 35): stopped at t = 0.636 s with
-    the kinetic energy at 17 E0, E0 = rho0 g a^2 W / 4 the wave's own; the file keeps the last good frame."""
+    guard's energy check stops the run once the fluid holds more than its stored energy plus 0.001
+    M (g d + v_ref^2), with the Verlet plugin's hint. Measured: stopped at t = 0.594 s with the kinetic
+    energy at 7.1 E0, E0 = rho0 g a^2 W / 4 the wave's own (session 36; at 0.636 s and 17 E0 with
+    session 35's 0.005); the file keeps the last good frame."""
     import xarray as xr
 
     from conftest import make_config
