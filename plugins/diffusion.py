@@ -133,8 +133,10 @@ class DensityDiffusion(Correction):
 
     name = "diffusion"
     # measured, sound runs (session 35/36, docs/stability.md): 3.1e-4 beyond the stores in case 1 at fill
-    # 0.1, dx = 2.88 mm, within 7 ms; with the guard's 0.001 the allowance keeps 6.5 times that
+    # 0.1, dx = 2.88 mm, within 7 ms, with dynamic walls nothing; beside the cdsbt wall's start push
+    # 0.25 E_wall(0) more than without diffusion (fill 0.06, dx = 5 mm: 6.8e-3 against 4.3e-3)
     energy_allowance = 0.001
+    energy_allowance_of_store = 0.5
     energy_allowance_reason = "density diffusion changes densities without a force"
     params = (
         Param("delta", float, 0.1, "delta of the diffusion term (Molteni & Colagrossi 2009, DualSPHysics: 0.1)",

@@ -26,18 +26,24 @@ fluid at the wall's speed (the steady Couette profile holds a third of it). The 
 whichever frame the run uses: v_rel = v - V_O - omega x r in an inertial run; the run's own
 velocities in a tank-frame run. W is integrated by the trapezoidal rule between updates (every guard
 check and output frame). Corrections that move particles or change densities without a force
-(shifting, density diffusion, density re-initialisation) are outside this balance; what they add shows
-as a gain.
+(shifting, density diffusion, density re-initialisation) are outside this balance, and so is a wall
+whose dummies take an interpolated pressure (cdsbt: the fluid-dummy pressure force does work that no
+store holds); what they add shows as a gain.
 
 The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.001 by default
-(0.005 in session 35; 0.05 without the stores before), plus the energy_allowance of each selected
-plugin that acts outside the balance (Plugin.energy_allowance: particle shifting 0.004, density
-diffusion 0.001). The largest gains beyond the stores measured in sound runs are 1.1e-3 of that scale
-with shifting, 3.1e-4 with diffusion and 1.7e-4 without either (case 1 at fill 0.1, dx = 2.88 mm, in
-its first 12 ms; sessions 35-36, docs/stability.md). The Verlet scheme's Euler resets at low viscosity
-grew a standing wave (E0 = rho0 g a^2 W / 4, 6e-4 M g d) to 8-150 E0, 0.0014-0.046 of the scale beyond
-the stores, with every other check holding: the default stops all ten of those runs, session 35's seven,
-the one before it one (docs/stability.md, "Energy from nowhere").
+(0.005 in session 35; 0.05 without the stores before), plus the allowance of each selected plugin that
+acts outside the balance (Plugin.energy_allowance, a fraction of the scale: particle shifting 0.004,
+density diffusion 0.001; Plugin.energy_allowance_of_store, a multiple of E_wall(0): cdsbt 1, diffusion
+0.5). The largest gains beyond the stores measured in sound runs (sessions 35-36, 136 starts,
+docs/stability.md): 0.45 E_wall(0) with cdsbt where the lattice is laid inside the repulsive cut-off
+next to a sloping wall (case 1 at fill 0.05-0.1, dx = 4.5-7 mm: up to 4.3e-3), 0.70 E_wall(0) with
+diffusion beside it, 1.1e-3 with shifting at dx = 2.88 mm, all within the first 12 ms; nothing with
+traditional SPH's dynamic walls. Those runs used at most 0.44 of what is allowed; session 35's 0.005
+alone would have stopped three of them. The
+Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4, 6e-4 M g d) to
+8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding: the default stops
+all ten of those runs, session 35's seven, the one before it one (docs/stability.md, "Energy from
+nowhere").
 """
 from __future__ import annotations
 

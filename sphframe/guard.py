@@ -90,9 +90,8 @@ class Guard:
         self.sim = sim
         self.every = every
         self.band = band
-        self.energy_allowances = [(pl, pl.energy_allowance) for pl in sim.selected_plugins()
-                                  if energy_tolerance > 0 and pl.energy_allowance > 0]
-        self.energy_tolerance = energy_tolerance + sum(a for _, a in self.energy_allowances)
+        self.energy_allowances = [pl for pl in sim.selected_plugins() if energy_tolerance > 0
+                                  and (pl.energy_allowance > 0 or pl.energy_allowance_of_store > 0)]
         self.energy_base_tolerance = energy_tolerance
         self.energy = EnergyBudget(sim) if energy_tolerance > 0 else None
         self.saved_energy = (0.0, 0.0, 0.0, math.nan)
@@ -144,11 +143,29 @@ class Guard:
                                  -1, st.step, st.t)
         return None
 
+    @property
+    def energy_tolerance(self) -> float:
+        """run.guard_energy_tolerance plus the selected plugins' allowances (0: no energy check), with the
+        walls' start store E_wall(0) once the first check has measured it."""
+        if self.energy is None:
+            return 0.0
+        store = 0.0 if math.isnan(self.energy.t) else self.energy.wall0 / self.energy.scale
+        return self.energy_base_tolerance + sum(pl.energy_allowance + pl.energy_allowance_of_store * store
+                                                for pl in self.energy_allowances)
+
     def energy_allowed(self) -> str:
-        """What the energy check allows, and where each part comes from."""
+        """What the energy check allows, and where each part comes from (with E_wall(0) in units of the
+        scale once the first check has measured it)."""
+        known = self.energy is not None and not math.isnan(self.energy.t)
         parts = [f"run.guard_energy_tolerance = {self.energy_base_tolerance:g}"]
-        parts += [f"{a:g} for {pl.kind} {pl.name!r} ({pl.energy_allowance_reason})" for pl, a in self.energy_allowances]
-        total = f" = {self.energy_tolerance:g}" if self.energy_allowances else ""
+        for pl in self.energy_allowances:
+            share = [f"{pl.energy_allowance:g}"] if pl.energy_allowance > 0 else []
+            if pl.energy_allowance_of_store > 0:
+                factor = "" if pl.energy_allowance_of_store == 1 else f"{pl.energy_allowance_of_store:g} "
+                store = f" = {pl.energy_allowance_of_store * self.energy.wall0 / self.energy.scale:.3g}" if known else ""
+                share.append(f"{factor}E_wall(0){store}")
+            parts.append(f"{' + '.join(share)} for {pl.kind} {pl.name!r} ({pl.energy_allowance_reason})")
+        total = f" = {self.energy_tolerance:.3g}" if self.energy_allowances and known else ""
         return " + ".join(parts) + total
 
     # ----------------------------------------------------------- snapshots

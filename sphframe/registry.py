@@ -118,9 +118,11 @@ class Plugin:
     # appended to the error for a key the plugin does not declare (e.g. how else to reach what was meant)
     unknown_key_hint: ClassVar[str] = ""
     # what the plugin may add to the fluid's energy outside the balance of sphframe/energy.py (it moves
-    # particles or changes densities without a force), in M (g d + v_ref^2): the guard allows it on top
-    # of run.guard_energy_tolerance, with the reason it gives (energy_allowance_reason)
+    # particles or changes densities without a force, or its force does work that no store holds): a
+    # fraction of M (g d + v_ref^2), plus a multiple of the energy E_wall(0) the walls store at the start;
+    # the guard allows both on top of run.guard_energy_tolerance, with the reason given here
     energy_allowance: ClassVar[float] = 0.0
+    energy_allowance_of_store: ClassVar[float] = 0.0
     energy_allowance_reason: ClassVar[str] = ""
 
     def __init__(self, **values: Any) -> None:

@@ -481,8 +481,8 @@ def add_guard(sim: "Simulation", g: Graph) -> None:
     g.add(Stage("guard", guard_stage, ("x", "y", "u", "v", "rho", "p", "kind", "m"), (),
                 f"stability guard every {rc['guard_every']} steps: finite, inside the tank, "
                 f"|rho/rho0 - 1| <= {rc['guard_density_band']}, mass"
-                + (f", energy within what its start stored + {sim.guard.energy_tolerance:g} M (g d + v_ref^2) "
-                   f"({sim.guard.energy_allowed()})" if sim.guard.energy_tolerance > 0 else ""),
+                + (f", energy gained beyond what the start stored at most {sim.guard.energy_allowed()} "
+                   "(fractions of M (g d + v_ref^2))" if sim.guard.energy is not None else ""),
                 schedule="every", every=rc["guard_every"]))
 
 

@@ -294,7 +294,7 @@ def test_the_energy_check_stops_the_slow_growths_of_the_verlet_resets(config, tm
         runner.run(cfg, str(tmp_path), log=lambda s: None)
     msg = str(info.value)
     assert msg.startswith("stability guard: energy grew: ") and "Hint: the Verlet scheme's Euler step" in msg
-    assert "(allowed: run.guard_energy_tolerance = 0.001)" in msg
+    assert "(allowed: run.guard_energy_tolerance = 0.001" in msg  # the standing wave's walls store nothing
     t_stop = float(msg.split(", at t = ")[1].split(" s")[0])
     assert abs(t_stop - t_measured) < 0.1, msg
     ds = xr.open_dataset(tmp_path / "sim.nc")
@@ -302,27 +302,44 @@ def test_the_energy_check_stops_the_slow_growths_of_the_verlet_resets(config, tm
     assert ds.energy_kinetic.values[-1] > 5.0 * 1000.0 * 9.81 * 0.005**2 * 0.1 / 4.0
 
 
-@pytest.mark.parametrize("corrections, allowed", [
-    ("[]", 0.001), ("[kgc,mls]", 0.001), ("[kgc,mls,shifting,spray]", 0.005), ("[kgc,mls,diffusion]", 0.002),
-    ("[diffusion,shifting]", 0.006)])
-def test_the_energy_check_allows_what_a_correction_adds_outside_the_balance(config, corrections: str,
-                                                                            allowed: float) -> None:
-    """Particle shifting moves particles and density diffusion changes densities without a force, so
-    what they add is outside the energy balance (sphframe/energy.py); each declares an allowance
-    (Plugin.energy_allowance: 0.004 and 0.001 of M (g d + v_ref^2), over 3 times the largest gain measured
-    in sound runs, 1.1e-3 and 3.1e-4, docs/stability.md) that the guard adds to
-    run.guard_energy_tolerance, 0.001 by default. The explanation and a stop's message name each part;
-    with the tolerance at 0 the check is off and no allowance is added."""
-    sim = Simulation.build(config("scene=still_tank", "method=improved", f"correction={corrections}"))
+@pytest.mark.parametrize("method, corrections, allowed", [
+    ("traditional", "[]", 0.001), ("improved", "[kgc,mls]", 0.001), ("improved", "[kgc,mls,shifting,spray]", 0.005),
+    ("improved", "[kgc,mls,diffusion]", 0.002), ("traditional", "[diffusion,shifting]", 0.006)])
+def test_the_energy_check_allows_what_a_plugin_adds_outside_the_balance(config, method: str, corrections: str,
+                                                                        allowed: float) -> None:
+    """Particle shifting moves particles and density diffusion changes densities without a force, and the
+    coupled dynamic solid boundary's dummies answer the repulsive force's start push with an interpolated
+    pressure that no store holds, so what they add is outside the energy balance (sphframe/energy.py).
+    Each declares an allowance (Plugin.energy_allowance: shifting 0.004 and diffusion 0.001 of
+    M (g d + v_ref^2); Plugin.energy_allowance_of_store: cdsbt 1 and diffusion 0.5 x E_wall(0), the walls'
+    start store), which the guard adds to run.guard_energy_tolerance, 0.001 by default: the sound runs
+    measured used at most 0.44 of the sum (docs/stability.md, session 36). The explanation and a stop's message name each part;
+    with the tolerance at 0 the check is off and no allowance is added. The still tank's walls store
+    nothing; case 1 at fill 0.1 and dx = 6 mm stores E_wall(0) = 0.0010 of the scale (session 35), and
+    the first check adds it for cdsbt."""
+    overrides = (f"method={method}", f"correction={corrections}")
+    sim = Simulation.build(config("scene=still_tank", *overrides))
     assert sim.guard.energy_tolerance == pytest.approx(allowed, abs=1e-15)
     allowed_text = sim.guard.energy_allowed()
     assert allowed_text.startswith("run.guard_energy_tolerance = 0.001")
-    for name, share, reason in (("shifting", "0.004", "particle shifting moves particles without a force"),
-                                ("diffusion", "0.001", "density diffusion changes densities without a force")):
-        named = f" + {share} for correction {name!r} ({reason})"
-        assert (named in allowed_text) == (name in corrections), allowed_text
+    parts = {"shifting": " + 0.004 for correction 'shifting' (particle shifting moves particles without a force)",
+             "diffusion": " + 0.001 + 0.5 E_wall(0) for correction 'diffusion' (density diffusion changes densities "
+                          "without a force)",
+             "cdsbt": " + E_wall(0) for boundary 'cdsbt' (the dummies' interpolated pressure answers the repulsive "
+                      "force's start push)"}
+    for name, part in parts.items():
+        assert (part in allowed_text) == (name in corrections or (name == "cdsbt" and method == "improved")), allowed_text
     guard_reason = next(s.reason for s in sim.graph.stages if s.name == "guard")
-    assert f"+ {allowed:g} M (g d + v_ref^2) ({allowed_text})" in guard_reason
-    off = Simulation.build(config("scene=still_tank", "method=improved", f"correction={corrections}",
-                                  "run.guard_energy_tolerance=0"))
+    assert f"energy gained beyond what the start stored at most {allowed_text} (fractions of M" in guard_reason
+    off = Simulation.build(config("scene=still_tank", *overrides, "run.guard_energy_tolerance=0"))
     assert off.guard.energy_tolerance == 0 and off.guard.energy is None
+
+    low = Simulation.build(config("scene=case1", "scene.fill_ratio=0.1", "run.dx=0.006", *overrides))
+    assert low.guard.find() is None
+    store = low.guard.energy.wall0 / low.guard.energy.scale
+    assert (store > 5e-4) == (method == "improved")
+    of_store = (1.0 if method == "improved" else 0.0) + (0.5 if "diffusion" in corrections else 0.0)
+    assert low.guard.energy_tolerance == pytest.approx(allowed + of_store * store, rel=1e-12)
+    if method == "improved":
+        assert f"E_wall(0) = {store:.3g} for boundary 'cdsbt'" in low.guard.energy_allowed()
+        assert low.guard.energy_allowed().endswith(f" = {allowed + of_store * store:.3g}")
