@@ -11,8 +11,8 @@ Mach-number-squared level, about 1 % for c0 = 10 v_max):
   mass        the total fluid mass equals its initial value;
   energy      the fluid's kinetic energy in the tank frame stays below its initial value plus the
               work of gravity and of the excitation plus the energy its start stored (elastic, and a
-              repulsive wall's potential), within run.guard_energy_tolerance of M (g d + v_ref^2)
-              (sphframe/energy.py).
+              repulsive wall's potential), within run.guard_energy_tolerance of M (g d + v_ref^2) plus
+              the allowances of the plugins that act outside that balance (sphframe/energy.py).
 
 The guard keeps a copy of the persistent state at the last good check (preallocated: no allocation
 on the hot path). On a violation it restores that copy and replays the steps stage by stage with a
@@ -83,7 +83,8 @@ class Guard:
 
     def __init__(self, sim: "Simulation", every: int, band: float, energy_tolerance: float = 0.0) -> None:
         """``energy_tolerance``: run.guard_energy_tolerance (0: no energy check); the check allows it plus
-        the ``energy_allowance`` of each selected plugin that acts outside the balance."""
+        the allowances of each selected plugin that acts outside the balance (``Plugin.energy_allowance``
+        and ``Plugin.energy_allowance_of_store`` times the walls' start store)."""
         from sphframe.energy import EnergyBudget
         from sphframe.lattice import outward_normals
 

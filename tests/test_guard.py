@@ -343,3 +343,26 @@ def test_the_energy_check_allows_what_a_plugin_adds_outside_the_balance(config, 
     if method == "improved":
         assert f"E_wall(0) = {store:.3g} for boundary 'cdsbt'" in low.guard.energy_allowed()
         assert low.guard.energy_allowed().endswith(f" = {allowed + of_store * store:.3g}")
+
+
+def test_the_cdsbt_start_push_is_allowed_in_a_shallow_low_fill(tmp_path) -> None:
+    """Case 1 at fill 0.06 and dx = 5 mm (4.7 particles deep), the improved method with density
+    diffusion, 30 ms from rest. The lattice lays fluid particles inside the repulsive cut-off next to the
+    chamfers, the force pushes them off (E_wall(0) = 0.0097 of M (g d + v_ref^2)), and the dummies'
+    interpolated pressure answers with work that no store holds: the fluid gains 6.8e-3 of the scale
+    beyond its stores at t = 16 ms (session 36, docs/stability.md), more than session 35's fixed 0.005,
+    which stopped this sound run. The allowances (0.001 + cdsbt's E_wall(0) + diffusion's 0.001 +
+    0.5 E_wall(0) = 0.0165) hold it with 2.4 times that; asserted: complete, the gain above 0.005 (the
+    frames, every 1 ms, see it) and below half the allowance."""
+    from conftest import run_scene
+
+    sim, ds = run_scene(tmp_path, "scene=case1", "scene.fill_ratio=0.06", "run.dx=0.005", "method=improved",
+                        "correction=[kgc,mls,diffusion]", "run.t_end=0.03", "scene.output_dt=0.001",
+                        "scene.probes=[]", "scene.gauges=[]")
+    budget = sim.guard.energy
+    store = budget.wall0 / budget.scale
+    assert ds.attrs["status"] == "complete"
+    assert ds.attrs["energy_tolerance"] == pytest.approx(0.002 + 1.5 * store, rel=1e-12) and store > 0.005
+    gained = (ds.energy_kinetic.values - ds.energy_kinetic.values[0] - ds.energy_work.values
+              - ds.attrs["energy_elastic_initial"] - ds.attrs["energy_wall_initial"]) / budget.scale
+    assert 0.005 < gained.max() < 0.5 * ds.attrs["energy_tolerance"]
