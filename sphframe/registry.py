@@ -178,6 +178,10 @@ class Plugin:
         lines = [f"{cls.kind}/{cls.name}: {summary}"]
         for p in cls.params:
             lines.append(f"  {p.name} = {p.default!r}  [{p.allowed()}]  {p.description}")
+        shares = ([f"{cls.energy_allowance:g} of M (g d + v_ref^2)"] if cls.energy_allowance > 0 else []) + (
+            [f"{cls.energy_allowance_of_store:g} E_wall(0)"] if cls.energy_allowance_of_store > 0 else [])
+        if shares:
+            lines.append(f"  energy guard allowance: {' + '.join(shares)} ({cls.energy_allowance_reason})")
         return "\n".join(lines)
 
 

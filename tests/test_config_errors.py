@@ -167,7 +167,7 @@ def test_registry_kinds_and_parameter_declarations() -> None:
 def test_plugins_command_lists_every_plugin_with_its_parameters() -> None:
     """``sphframe plugins [KIND | KIND/NAME]`` prints the registry (as SPlisHSPlasH lists its methods): each
     plugin with its docstring's first paragraph and one line per parameter with default, bounds and
-    description; a kind or name that is not registered exits 2 with the allowed ones."""
+    description, and the energy guard's allowance of a plugin outside the energy balance; a kind or name that is not registered exits 2 with the allowed ones."""
     text = registry.describe()
     for kind in registry.KINDS:
         for name in registry.names(kind):
@@ -175,6 +175,12 @@ def test_plugins_command_lists_every_plugin_with_its_parameters() -> None:
             block = text.split(f"{kind}/{name}: ", 1)[1].split("\n\n", 1)[0]
             for p in cls.params:
                 assert f"  {p.name} = {p.default!r}  [{p.allowed()}]  {p.description}" in block, (kind, name, p.name)
+            # a plugin outside the energy balance says what the guard allows it (docs/plugins.md)
+            allowance = cls.energy_allowance > 0 or cls.energy_allowance_of_store > 0
+            assert ("  energy guard allowance: " in block) == allowance, (kind, name)
+    assert ("  energy guard allowance: 0.004 of M (g d + v_ref^2) (particle shifting moves particles without a "
+            "force)") in text
+    assert "  energy guard allowance: 0.001 of M (g d + v_ref^2) + 0.5 E_wall(0) (density diffusion " in text
     res = subprocess.run([sys.executable, "-m", "sphframe", "plugins", "kernel/wendland_c2", "eos"],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
