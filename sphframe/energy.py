@@ -33,13 +33,14 @@ store holds); what they add shows as a gain.
 The guard allows run.guard_energy_tolerance of M (g d + v_ref^2) on top of the stores, 0.001 by default
 (0.005 in session 35; 0.05 without the stores before), plus the allowance of each selected plugin that
 acts outside the balance (Plugin.energy_allowance, a fraction of the scale: particle shifting 0.004,
-density diffusion 0.001; Plugin.energy_allowance_of_store, a multiple of E_wall(0): cdsbt 1, diffusion
-0.5). The largest gains beyond the stores measured in sound runs (sessions 35-36, 136 starts,
-docs/stability.md): 0.45 E_wall(0) with cdsbt where the lattice is laid inside the repulsive cut-off
-next to a sloping wall (case 1 at fill 0.05-0.1, dx = 4.5-7 mm: up to 4.3e-3), 0.70 E_wall(0) with
-diffusion beside it, 1.1e-3 with shifting at dx = 2.88 mm, all within the first 12 ms; nothing with
-traditional SPH's dynamic walls. Those runs used at most 0.44 of what is allowed; session 35's 0.005
-alone would have stopped three of them. The
+density diffusion 0.001; Plugin.energy_allowance_of_store, a multiple of E_wall(0): cdsbt 2, diffusion
+0.5). The largest gains beyond the stores measured in sound runs (sessions 35-36, 167 starts,
+docs/stability.md): with cdsbt where the lattice is laid inside the repulsive cut-off next to a sloping
+wall, 0.45 E_wall(0) at the scene's roll (case 1 at fill 0.05-0.1, dx = 4.5-7 mm: up to 4.3e-3) and
+1.19 E_wall(0) in a violent roll (0.6 rad, fill 0.06, dx = 5 mm), 0.70 E_wall(0) with diffusion beside
+it, 1.1e-3 with shifting at dx = 2.88 mm, all within the first 30 ms; nothing with traditional SPH's
+dynamic walls. Those runs used at most 0.57 of what is allowed; session 35's 0.005 alone would have
+stopped 15 of them. The
 Verlet scheme's Euler resets at low viscosity grew a standing wave (E0 = rho0 g a^2 W / 4, 6e-4 M g d) to
 8-150 E0, 0.0014-0.046 of the scale beyond the stores, with every other check holding: the default stops
 all ten of those runs, session 35's seven, the one before it one (docs/stability.md, "Energy from

@@ -311,9 +311,9 @@ def test_the_energy_check_allows_what_a_plugin_adds_outside_the_balance(config, 
     coupled dynamic solid boundary's dummies answer the repulsive force's start push with an interpolated
     pressure that no store holds, so what they add is outside the energy balance (sphframe/energy.py).
     Each declares an allowance (Plugin.energy_allowance: shifting 0.004 and diffusion 0.001 of
-    M (g d + v_ref^2); Plugin.energy_allowance_of_store: cdsbt 1 and diffusion 0.5 x E_wall(0), the walls'
-    start store), which the guard adds to run.guard_energy_tolerance, 0.001 by default: the sound runs
-    measured used at most 0.44 of the sum (docs/stability.md, session 36). The explanation and a stop's message name each part;
+    M (g d + v_ref^2); Plugin.energy_allowance_of_store: cdsbt 2 and diffusion 0.5 x E_wall(0), the walls'
+    start store), which the guard adds to run.guard_energy_tolerance, 0.001 by default: the 167 sound
+    starts measured used at most 0.57 of the sum (docs/stability.md, session 36). The explanation and a stop's message name each part;
     with the tolerance at 0 the check is off and no allowance is added. The still tank's walls store
     nothing; case 1 at fill 0.1 and dx = 6 mm stores E_wall(0) = 0.0010 of the scale (session 35), and
     the first check adds it for cdsbt."""
@@ -325,7 +325,7 @@ def test_the_energy_check_allows_what_a_plugin_adds_outside_the_balance(config, 
     parts = {"shifting": " + 0.004 for correction 'shifting' (particle shifting moves particles without a force)",
              "diffusion": " + 0.001 + 0.5 E_wall(0) for correction 'diffusion' (density diffusion changes densities "
                           "without a force)",
-             "cdsbt": " + E_wall(0) for boundary 'cdsbt' (the dummies' interpolated pressure answers the repulsive "
+             "cdsbt": " + 2 E_wall(0) for boundary 'cdsbt' (the dummies' interpolated pressure answers the repulsive "
                       "force's start push)"}
     for name, part in parts.items():
         assert (part in allowed_text) == (name in corrections or (name == "cdsbt" and method == "improved")), allowed_text
@@ -338,10 +338,10 @@ def test_the_energy_check_allows_what_a_plugin_adds_outside_the_balance(config, 
     assert low.guard.find() is None
     store = low.guard.energy.wall0 / low.guard.energy.scale
     assert (store > 5e-4) == (method == "improved")
-    of_store = (1.0 if method == "improved" else 0.0) + (0.5 if "diffusion" in corrections else 0.0)
+    of_store = (2.0 if method == "improved" else 0.0) + (0.5 if "diffusion" in corrections else 0.0)
     assert low.guard.energy_tolerance == pytest.approx(allowed + of_store * store, rel=1e-12)
     if method == "improved":
-        assert f"E_wall(0) = {store:.3g} for boundary 'cdsbt'" in low.guard.energy_allowed()
+        assert f"2 E_wall(0) = {2 * store:.3g} for boundary 'cdsbt'" in low.guard.energy_allowed()
         assert low.guard.energy_allowed().endswith(f" = {allowed + of_store * store:.3g}")
 
 
@@ -351,8 +351,8 @@ def test_the_cdsbt_start_push_is_allowed_in_a_shallow_low_fill(tmp_path) -> None
     chamfers, the force pushes them off (E_wall(0) = 0.0097 of M (g d + v_ref^2)), and the dummies'
     interpolated pressure answers with work that no store holds: the fluid gains 6.8e-3 of the scale
     beyond its stores at t = 16 ms (session 36, docs/stability.md), more than session 35's fixed 0.005,
-    which stopped this sound run. The allowances (0.001 + cdsbt's E_wall(0) + diffusion's 0.001 +
-    0.5 E_wall(0) = 0.0165) hold it with 2.4 times that; asserted: complete, the gain above 0.005 (the
+    which stopped this sound run. The allowances (0.001 + cdsbt's 2 E_wall(0) + diffusion's 0.001 +
+    0.5 E_wall(0) = 0.026) hold it with 3.9 times that; asserted: complete, the gain above 0.005 (the
     frames, every 1 ms, see it) and below half the allowance."""
     from conftest import run_scene
 
@@ -362,7 +362,7 @@ def test_the_cdsbt_start_push_is_allowed_in_a_shallow_low_fill(tmp_path) -> None
     budget = sim.guard.energy
     store = budget.wall0 / budget.scale
     assert ds.attrs["status"] == "complete"
-    assert ds.attrs["energy_tolerance"] == pytest.approx(0.002 + 1.5 * store, rel=1e-12) and store > 0.005
+    assert ds.attrs["energy_tolerance"] == pytest.approx(0.002 + 2.5 * store, rel=1e-12) and store > 0.005
     gained = (ds.energy_kinetic.values - ds.energy_kinetic.values[0] - ds.energy_work.values
               - ds.attrs["energy_elastic_initial"] - ds.attrs["energy_wall_initial"]) / budget.scale
-    assert 0.005 < gained.max() < 0.5 * ds.attrs["energy_tolerance"]
+    assert 0.005 < gained.max() < 0.4 * ds.attrs["energy_tolerance"]
