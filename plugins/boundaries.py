@@ -270,16 +270,6 @@ def set_dummy_state(p, rho, p_interp, kind, dummy_kind, rho0, b, gamma, p_min):
 
 @register
 class CoupledDynamicBoundary(Boundary):
-    # The dummies' pressure is interpolated from the fluid, not set by a density the fluid's motion
-    # changes, so the fluid-dummy pressure force does work that no store holds. Where the repulsive force
-    # pushes a lattice laid inside its cut-off off a sloping wall, the dummies' reply gave the fluid up to
-    # 0.45 E_wall(0) beyond the stores within 12 ms (case 1 at fill 0.05-0.1, dx = 4.5-7 mm, the scene's
-    # roll of 0.1 rad: up to 4.3e-3 of M (g d + v_ref^2)), and up to 1.19 E_wall(0) where the roll starts
-    # violently (0.6 rad, fill 0.06, dx = 5 mm: 1.15e-2); session 36, docs/stability.md. The guard allows
-    # twice E_wall(0).
-    energy_allowance_of_store = 2.0
-    energy_allowance_reason = "the dummies' interpolated pressure answers the repulsive force's start push"
-
     """Coupled dynamic solid boundary treatment (Liu, Shao & Chang 2012, Sci. China Tech. Sci. 55:244):
 
     one layer of repulsive particles on the wall line, exerting the soft repulsive force on approaching
@@ -344,6 +334,16 @@ class CoupledDynamicBoundary(Boundary):
     0.05 dx at t = 4.6 s against 1 384 with the radial profile; docs/stability.md), so the
     paper's radial profile stays the default.
     """
+
+    # The dummies' pressure is interpolated from the fluid, not set by a density the fluid's motion
+    # changes, so the fluid-dummy pressure force does work that no store holds. Where the repulsive force
+    # pushes a lattice laid inside its cut-off off a sloping wall, the dummies' reply gave the fluid up to
+    # 0.45 E_wall(0) beyond the stores within 12 ms (case 1 at fill 0.05-0.1, dx = 4.5-7 mm, the scene's
+    # roll of 0.1 rad: up to 4.3e-3 of M (g d + v_ref^2)), and up to 1.19 E_wall(0) where the roll starts
+    # violently (0.6 rad, fill 0.06, dx = 5 mm: 1.15e-2); session 36, docs/stability.md. The guard allows
+    # twice E_wall(0).
+    energy_allowance_of_store = 2.0
+    energy_allowance_reason = "the dummies' interpolated pressure answers the repulsive force's start push"
 
     name = "cdsbt"
     params = (

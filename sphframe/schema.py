@@ -65,8 +65,9 @@ RUN_PARAMS = (
           low=0.0, high=1.0, low_open=True),
     Param("guard_energy_tolerance", float, 0.001, "stability guard: largest allowed growth of the fluid's energy "
           "beyond its initial value plus the work of gravity and the excitation plus the energy its start "
-          "stored (elastic, a repulsive wall's potential), over M (g d + v_ref^2), on top of the allowance of a "
-          "correction that acts outside that balance (shifting 0.004, diffusion 0.001) (0: not checked)", low=0.0),
+          "stored (elastic, a repulsive wall's potential), over M (g d + v_ref^2), on top of the allowances of the "
+          "plugins that act outside that balance (cdsbt 2 E_wall(0), shifting 0.004, diffusion 0.001 + 0.5 E_wall(0)) "
+          "(0: not checked)", low=0.0),
 )
 
 MIN_CELLS_DEPTH = 4

@@ -173,6 +173,7 @@ def test_plugins_command_lists_every_plugin_with_its_parameters() -> None:
         for name in registry.names(kind):
             cls = registry.get(kind, name)
             block = text.split(f"{kind}/{name}: ", 1)[1].split("\n\n", 1)[0]
+            assert cls.__doc__ and block.split("\n", 1)[0].strip(), (kind, name)  # the docstring's formula and source
             for p in cls.params:
                 assert f"  {p.name} = {p.default!r}  [{p.allowed()}]  {p.description}" in block, (kind, name, p.name)
             # a plugin outside the energy balance says what the guard allows it (docs/plugins.md)
