@@ -91,8 +91,9 @@ class Guard:
         self.sim = sim
         self.every = every
         self.band = band
-        self.energy_allowances = [pl for pl in sim.selected_plugins() if energy_tolerance > 0
-                                  and (pl.energy_allowance > 0 or pl.energy_allowance_of_store > 0)]
+        self.energy_allowances = [pl for pl in sim.selected_plugins()
+                                  if pl.energy_allowance > 0 or pl.energy_allowance_of_store > 0
+                                  ] if energy_tolerance > 0 else []
         self.energy_base_tolerance = energy_tolerance
         self.energy = EnergyBudget(sim) if energy_tolerance > 0 else None
         self.saved_energy = (0.0, 0.0, 0.0, math.nan)
@@ -150,23 +151,29 @@ class Guard:
         walls' start store E_wall(0) once the first check has measured it."""
         if self.energy is None:
             return 0.0
-        store = 0.0 if math.isnan(self.energy.t) else self.energy.wall0 / self.energy.scale
+        store = self.wall_store() or 0.0
         return self.energy_base_tolerance + sum(pl.energy_allowance + pl.energy_allowance_of_store * store
                                                 for pl in self.energy_allowances)
+
+    def wall_store(self) -> float | None:
+        """E_wall(0) over M (g d + v_ref^2) once the first budget update has measured it, else None."""
+        if self.energy is None or math.isnan(self.energy.t):
+            return None
+        return self.energy.wall0 / self.energy.scale
 
     def energy_allowed(self) -> str:
         """What the energy check allows, and where each part comes from (with E_wall(0) in units of the
         scale once the first check has measured it)."""
-        known = self.energy is not None and not math.isnan(self.energy.t)
+        store = self.wall_store()
         parts = [f"run.guard_energy_tolerance = {self.energy_base_tolerance:g}"]
         for pl in self.energy_allowances:
             share = [f"{pl.energy_allowance:g}"] if pl.energy_allowance > 0 else []
             if pl.energy_allowance_of_store > 0:
                 factor = "" if pl.energy_allowance_of_store == 1 else f"{pl.energy_allowance_of_store:g} "
-                store = f" = {pl.energy_allowance_of_store * self.energy.wall0 / self.energy.scale:.3g}" if known else ""
-                share.append(f"{factor}E_wall(0){store}")
+                value = "" if store is None else f" = {pl.energy_allowance_of_store * store:.3g}"
+                share.append(f"{factor}E_wall(0){value}")
             parts.append(f"{' + '.join(share)} for {pl.kind} {pl.name!r} ({pl.energy_allowance_reason})")
-        total = f" = {self.energy_tolerance:.3g}" if self.energy_allowances and known else ""
+        total = f" = {self.energy_tolerance:.3g}" if self.energy_allowances and store is not None else ""
         return " + ".join(parts) + total
 
     # ----------------------------------------------------------- snapshots
