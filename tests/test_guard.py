@@ -353,7 +353,7 @@ def test_the_cdsbt_start_push_is_allowed_in_a_shallow_low_fill(tmp_path) -> None
     beyond its stores at t = 16 ms (session 36, docs/stability.md), more than session 35's fixed 0.005,
     which stopped this sound run. The allowances (0.001 + cdsbt's 2 E_wall(0) + diffusion's 0.001 +
     0.5 E_wall(0) = 0.026) hold it with 3.9 times that; asserted: complete, the gain above 0.005 (the
-    frames, every 1 ms, see it) and below half the allowance."""
+    frames, every 1 ms, see it) and below 0.4 of the allowance."""
     from conftest import run_scene
 
     sim, ds = run_scene(tmp_path, "scene=case1", "scene.fill_ratio=0.06", "run.dx=0.005", "method=improved",
