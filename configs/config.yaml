@@ -9,8 +9,8 @@ defaults:
   - correction: []
   - excitation: none
   - geometry: rectangular_tank
-  - scene: case1
   - method: improved
+  - scene: case1
   - _self_
 
 run:

@@ -39,6 +39,7 @@ class Geometry(Plugin):
 
     kind = "geometry"
     addon = False
+    sliding_walls_move = False  # True: a sliding wall's particles travel with it (through a period in x)
 
     @property
     def period_x(self) -> float:
@@ -74,14 +75,29 @@ class Geometry(Plugin):
 
 @register
 class RectangularTank(Geometry):
-    """Rectangular tank of inner width x height; the top may be left open."""
+    """Rectangular tank of inner width x height; the top may be left open.
+
+    With ``lid_speed`` = U != 0 the lid is a belt that moves along itself at U (the lid-driven cavity
+    of Ghia, Ghia & Shin 1982, J. Comput. Phys. 48:387): its wall particles, every one above the inner
+    top line y = height (the corner blocks included, as in Ghia et al.'s grid, where the lid's own
+    nodes run into the corners), carry the velocity (U, 0) into the pair terms but stay where they are
+    laid, so the lid keeps its place and the flow sees a wall sliding tangentially. The side walls and
+    the floor are at rest.
+    """
 
     name = "rectangular_tank"
     params = (
         Param("width", float, 1.0, "inner width of the tank (m)", low=0.0, low_open=True),
         Param("height", float, 0.5, "inner height of the tank (m)", low=0.0, low_open=True),
         Param("open_top", bool, False, "leave the lid out (no wall particles on the top edge)"),
+        Param("lid_speed", float, 0.0, "speed U of the lid moving along itself in x (m/s), the lid-driven "
+              "cavity; 0: the lid at rest", low=-1e3, high=1e3),
     )
+
+    def setup(self) -> None:
+        if self.p["lid_speed"] != 0 and self.p["open_top"]:
+            raise ConfigError(f"geometry.lid_speed = {self.p['lid_speed']:g} with geometry.open_top = true: an open "
+                              f"tank has no lid to move; allowed: geometry.lid_speed = 0 or geometry.open_top = false")
 
     def polygon(self) -> np.ndarray:
         w, h = self.p["width"], self.p["height"]
@@ -89,6 +105,16 @@ class RectangularTank(Geometry):
 
     def open_edges(self) -> tuple[int, ...]:
         return (2,) if self.p["open_top"] else ()
+
+    def wall_velocity(self, xy: np.ndarray) -> np.ndarray:
+        """(U, 0) for the lid's particles (above y = height), (0, 0) for the others."""
+        vel = np.zeros_like(xy)
+        vel[xy[:, 1] > self.p["height"], 0] = self.p["lid_speed"]
+        return vel
+
+    @property
+    def sliding_wall_speed(self) -> float:
+        return abs(float(self.p["lid_speed"]))
 
 
 @register
@@ -107,6 +133,7 @@ class PeriodicChannel(Geometry):
     """
 
     name = "periodic_channel"
+    sliding_walls_move = True
     params = (
         Param("length", float, 1e-3, "channel length along x, the period (m)", low=0.0, low_open=True),
         Param("width", float, 1e-3, "distance L between the walls (m)", low=0.0, low_open=True),

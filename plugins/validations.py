@@ -565,3 +565,162 @@ class CouetteProfile(ChannelStartupProfile):
 
     def scale(self, sim: "Simulation") -> float:
         return abs(float(sim.plugins["geometry"].p["top_wall_speed"]))
+
+
+GHIA_U = "ghia1982_table1_u_vertical_centreline.csv"
+GHIA_V = "ghia1982_table2_v_horizontal_centreline.csv"
+GHIA_CITE = "Ghia, Ghia & Shin 1982, J. Comput. Phys. 48:387, Tables I and II (129 x 129 multigrid)"
+
+
+def ghia_column(name: str, reynolds: float) -> int | None:
+    """The column of a Ghia et al. table whose Reynolds number is within 1 % of ``reynolds``, or None."""
+    with open(REFERENCE_DATA / name) as fh:
+        head = fh.readline().strip().split(",")
+    for c, label in enumerate(head[1:], start=1):
+        if abs(float(label[len("Re"):]) - reynolds) <= 0.01 * reynolds:
+            return c
+    return None
+
+
+def ghia_profile(name: str, reynolds: float) -> np.ndarray | None:
+    """(s / L, velocity / U) of a Ghia et al. table at the tabulated Reynolds number within 1 % of
+    ``reynolds``, the two wall points left out; None when no column is that close."""
+    c = ghia_column(name, reynolds)
+    if c is None:
+        return None
+    table = reference_table(name)
+    inside = (table[:, 0] > 0.0) & (table[:, 0] < 1.0)
+    return table[inside][:, [0, c]]
+
+
+def ghia_reynolds_numbers(name: str = GHIA_U) -> list[float]:
+    with open(REFERENCE_DATA / name) as fh:
+        return [float(label[len("Re"):]) for label in fh.readline().strip().split(",")[1:]]
+
+
+def mls_interpolate(px: np.ndarray, py: np.ndarray, x: np.ndarray, y: np.ndarray, vol: np.ndarray,
+                    values: np.ndarray, h: float, w_func, sigma: float, support: float = 2.0,
+                    det_min: float = 1e-4) -> np.ndarray:
+    """First-order moving-least-squares interpolation of particle ``values`` at the points (px, py)
+    (Dilts 1999, Int. J. Numer. Meth. Eng. 44:1115; the linear correction Colagrossi & Landrini 2003
+    apply to the density): f(p) = a where (a, b, c) minimises sum_j V_j W(|x_j - p|) (f_j - a - b (x_j - px)
+    - c (y_j - py))^2. Exact for a linear field, so a point within the kernel's reach of a wall, whose
+    support the fluid fills on one side only, is not pulled towards the interior's values as a
+    Shepard average is. ``w_func`` is the run's kernel W(r, 1/h, sigma), of support ``support`` h.
+
+    Where the particles around a point cannot fix a plane (det of the moment matrix, normalised by
+    sum_j V_j W and with the offsets in units of h, below ``det_min``: a void, a lone row) the point
+    takes the Shepard average sum_j V_j W f_j / sum_j V_j W instead; with no particle in reach, NaN."""
+    out = np.empty(len(px))
+    reach = support * h
+    w_of = np.vectorize(lambda r: w_func(r, 1.0 / h, sigma), otypes=[np.float64])
+    for k in range(len(px)):
+        near = (np.abs(x - px[k]) < reach) & (np.abs(y - py[k]) < reach)
+        rx, ry = (x[near] - px[k]) / h, (y[near] - py[k]) / h
+        w = vol[near] * w_of(h * np.hypot(rx, ry))
+        total = w.sum()
+        if not total > 0:
+            out[k] = math.nan
+            continue
+        basis = np.stack([np.ones_like(rx), rx, ry], axis=1)
+        moment = basis.T @ (w[:, None] * basis) / total
+        if np.linalg.det(moment) < det_min:
+            out[k] = float(w @ values[near]) / total
+        else:
+            out[k] = np.linalg.solve(moment, basis.T @ (w * values[near]) / total)[0]
+    return out
+
+
+@register
+class CavityCentrelines(Validation):
+    """Steady lid-driven square cavity against Ghia, Ghia & Shin (1982), J. Comput. Phys. 48:387,
+    Tables I and II (``plugins/data/ghia1982_*.csv``), at the run's Re = U L / nu if it is one of theirs
+    (100, 400, 1000, 3200, 5000, 7500, 10000; within 1 %).
+
+    The SPH velocity is interpolated at Ghia et al.'s points inside the cavity (15 on each centre line;
+    the wall points are boundary values) by first-order MLS (:func:`mls_interpolate`) from the fluid
+    particles, u on the vertical centre line x = L/2 and v on the horizontal one y = L/2, at every
+    frame in the last ``average_last`` of the run, and averaged over those frames (the particles'
+    noise averages out; the mean flow is steady there).
+
+    - ``cavity``: RMS over the 30 points of (SPH - Ghia) / U;
+    - ``cavity_u``, ``cavity_v``: the same over one centre line;
+    - ``cavity_unsteady``: the frames' standard deviation about that mean, over U, averaged over the
+      30 points: how far the compared flow was from steady (particle noise included).
+    """
+
+    name = "cavity_centrelines"
+    params = (
+        Param("average_last", float, 0.25, "the last fraction of the run whose frames are averaged", low=0.0,
+              high=1.0, low_open=True),
+    )
+
+    def reynolds(self, sim: "Simulation") -> float:
+        geom = sim.plugins["geometry"]
+        return geom.sliding_wall_speed * geom.width / sim.derived.nu if sim.derived.nu > 0 else math.inf
+
+    def skip_reason(self, sim: "Simulation") -> str:
+        geom = sim.plugins["geometry"]
+        if geom.name != "rectangular_tank" or geom.p["lid_speed"] == 0:
+            return f"geometry {geom.name!r} has no moving lid (geometry=rectangular_tank with geometry.lid_speed != 0)"
+        if abs(geom.width - geom.height) > 1e-9 * geom.width:
+            return f"the tank is {geom.width:g} x {geom.height:g} m; Ghia et al.'s cavity is square"
+        if sim.scene["fill_ratio"] < 1.0:
+            return f"scene.fill_ratio = {sim.scene['fill_ratio']}: the cavity is full"
+        if sim.scene["body_force_x"] != 0 or sim.plugins["excitation"].moves:
+            return "a body force or an excitation drives the flow too"
+        re = self.reynolds(sim)
+        if ghia_profile(GHIA_U, re) is None:
+            return (f"Re = U L / nu = {re:.4g} is not one of Ghia et al.'s "
+                    f"({', '.join(f'{r:g}' for r in ghia_reynolds_numbers())})")
+        return ""
+
+    def evaluate(self, ds: xr.Dataset, sim: "Simulation") -> list[Metric]:
+        geom = sim.plugins["geometry"]
+        side, speed = geom.width, float(geom.p["lid_speed"])
+        re = self.reynolds(sim)
+        u_ref, v_ref = ghia_profile(GHIA_U, re), ghia_profile(GHIA_V, re)
+        late = averaged_frames(ds.time.values, self.p["average_last"])
+        su, sv = centreline_velocities(ds, late, u_ref[:, 0] * side, v_ref[:, 0] * side, side,
+                                       sim.plugins["kernel"], sim.derived.h, sim.derived.mass)
+        samples = np.concatenate([su, sv], axis=1) / speed
+        rel = samples.mean(axis=0) - np.concatenate([u_ref[:, 1], v_ref[:, 1]])
+        n_u = len(u_ref)
+        times = ds.time.values
+        when = (f"averaged over the {len(late)} frames from t = {float(times[late[0]]):.4g} s to "
+                f"{float(times[-1]):.4g} s, Re = {re:.4g}")
+        cite = f"{GHIA_CITE}, Re = {re:.4g}"
+        return [
+            Metric("cavity", float(np.sqrt(np.mean(rel**2))), "RMS over Ghia et al.'s 15 + 15 points inside the "
+                   f"two centre lines of (SPH - Ghia) / U, u on x = L/2 and v on y = L/2 (first-order MLS), {when}",
+                   cite),
+            Metric("cavity_u", float(np.sqrt(np.mean(rel[:n_u] ** 2))), "RMS over the 15 points on x = L/2 of "
+                   f"(u_SPH - u_Ghia) / U, {when}", cite),
+            Metric("cavity_v", float(np.sqrt(np.mean(rel[n_u:] ** 2))), "RMS over the 15 points on y = L/2 of "
+                   f"(v_SPH - v_Ghia) / U, {when}", cite),
+            Metric("cavity_unsteady", float(samples.std(axis=0).mean()), "standard deviation over the averaged "
+                   "frames of the interpolated velocities / U, averaged over the 30 points", cite),
+        ]
+
+
+def averaged_frames(times: np.ndarray, last: float) -> np.ndarray:
+    """Indices of the frames in the last fraction ``last`` of the run (t >= (1 - last) t_end)."""
+    return np.nonzero(times >= times[-1] - last * times[-1] - 1e-12)[0]
+
+
+def centreline_velocities(ds: xr.Dataset, frames: np.ndarray, y_u: np.ndarray, x_v: np.ndarray, side: float,
+                          kernel: Plugin, h: float, mass: float) -> tuple[np.ndarray, np.ndarray]:
+    """u at (side / 2, y_u) and v at (x_v, side / 2), by :func:`mls_interpolate` from the fluid
+    particles, one row per frame of ``frames``."""
+    fluid = fluid_mask(ds)
+    sigma = kernel.sigma(h, 2)
+    u_rows, v_rows = [], []
+    for f in frames:
+        frame = ds.isel(time=int(f))
+        x, y = frame.x.values[fluid], frame.y.values[fluid]
+        vol = mass / frame.rho.values[fluid]
+        u_rows.append(mls_interpolate(np.full(len(y_u), 0.5 * side), y_u, x, y, vol, frame.u.values[fluid], h,
+                                      kernel.w_func, sigma, kernel.support))
+        v_rows.append(mls_interpolate(x_v, np.full(len(x_v), 0.5 * side), x, y, vol, frame.v.values[fluid], h,
+                                      kernel.w_func, sigma, kernel.support))
+    return np.array(u_rows), np.array(v_rows)

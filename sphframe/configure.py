@@ -125,10 +125,11 @@ def configure(sim: "Simulation") -> None:
 def check_periodic(sim: "Simulation", dx: float, support: float) -> None:
     """A geometry periodic in x: dx divides the period, which holds 3 kernel supports; no excitation
     moves the walls (a wall may only slide along x) and no probe samples across the seam (the probes
-    search is not periodic). A sliding wall needs the period to slide through."""
+    search is not periodic). A sliding wall whose particles travel needs the period to slide through (a
+    lid that moves along itself in place, rectangular_tank's lid_speed, does not)."""
     geom = sim.plugins["geometry"]
     if sim.period_x <= 0:
-        if geom.sliding_wall_speed > 0:
+        if geom.sliding_wall_speed > 0 and geom.sliding_walls_move:
             raise ConfigError(f"geometry {geom.name!r} has a wall sliding at {geom.sliding_wall_speed:g} m/s but is "
                               f"not periodic in x; allowed: a sliding wall in a geometry periodic in x "
                               f"(geometry=periodic_channel)")

@@ -20,7 +20,8 @@ its start stores (a column laid out at its hydrostatic density gives its compres
 falls; a lattice laid inside a repulsive wall's cut-off is pushed off). W is the work of gravity, of
 the body force F (scene.body_force_x) and of the excitation. For a tank at rest this is K + potential
 energy <= its initial value plus the stores. A wall that slides along itself at speed U (plane
-Couette flow, geometry periodic_channel) also works on the fluid, through the shear it transmits;
+Couette flow, geometry periodic_channel; the lid of a lid-driven cavity, rectangular_tank.lid_speed)
+also works on the fluid, through the shear it transmits;
 that work is not summed here, and the slack grows by M U^2 / 2 instead, the kinetic energy of all the
 fluid at the wall's speed (the steady Couette profile holds a third of it). The same budget holds
 whichever frame the run uses: v_rel = v - V_O - omega x r in an inertial run; the run's own

@@ -113,7 +113,7 @@ def add_wall_motion(sim: "Simulation", g: Graph) -> None:
 def add_wall_slide(sim: "Simulation", g: Graph) -> None:
     """A geometry's wall that slides along x (Couette), wrapped into the period."""
     geom = sim.plugins["geometry"]
-    if geom.sliding_wall_speed <= 0:
+    if geom.sliding_wall_speed <= 0 or not geom.sliding_walls_move:
         return
     st, f = sim.state, sim.state.fields
     xmin, period = sim.grid.xmin, sim.period_x

@@ -73,6 +73,7 @@ SCENES: dict[str, StudyScene] = {
                    ["run.t_end=0.7"]),
         StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5]),
         StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5]),
+        StudyScene("cavity", "cavity", [0.05, 0.0333333, 0.025]),
     )
 }
 

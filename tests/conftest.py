@@ -101,6 +101,7 @@ MODULE_SECONDS = {
     "test_neighbour_list.py": 18, "test_gauges.py": 16, "test_graph.py": 10, "test_corrections.py": 10,
     "test_repulsion_energy.py": 14,  # session 36: 8 tests in about 14 s, an estimate, not measured on a clean clone
     "test_relax.py": 25,  # session 38: 12 tests in 25 s in one process, warm caches
+    "test_cavity.py": 60,  # session 39: the scene's run 27 s on two threads, warm; an estimate for one cold worker
 }
 
 

@@ -163,12 +163,15 @@ def test_only_a_sliding_wall_adds_the_wall_slide_stage(config) -> None:
 
 
 def test_a_sliding_wall_needs_a_periodic_geometry(config, monkeypatch) -> None:
-    """A wall can only slide through a period; a closed tank whose wall slid is refused before any compute."""
+    """A wall whose particles travel with it can only slide through a period; a closed tank whose wall
+    particles travelled is refused before any compute. (A lid that moves along itself in place, the
+    cavity's geometry.lid_speed, needs no period: tests/test_cavity.py.)"""
     from plugins.geometries import RectangularTank
     from sphframe.registry import ConfigError
     from sphframe.simulation import Simulation
 
     monkeypatch.setattr(RectangularTank, "sliding_wall_speed", property(lambda self: 0.1))
+    monkeypatch.setattr(RectangularTank, "sliding_walls_move", True)
     with pytest.raises(ConfigError, match=r"geometry 'rectangular_tank' has a wall sliding at 0.1 m/s but is not "
                                          r"periodic in x; allowed: a sliding wall in a geometry periodic in x"):
         Simulation.build(config("scene=still_tank"))

@@ -514,6 +514,52 @@ def test_profile_png_only_for_a_channel_run(tmp_path, monkeypatch, run_dir):
         assert plot.channel_flow(ds) is None
 
 
+def _cavity_dataset() -> xr.Dataset:
+    """A lid-driven cavity run's layout (L = 1 m, U = 1 m/s, nu = 0.01: Re = 100, dx = L/20) whose
+    particles carry the linear fields u = 0.3 - 0.8 y and v = -0.2 + 0.5 x in two frames."""
+    dx = 0.05
+    gx, gy = np.meshgrid(np.arange(dx / 2, 1, dx), np.arange(dx / 2, 1, dx))
+    x, y = np.tile(gx.ravel(), (2, 1)), np.tile(gy.ravel(), (2, 1))
+    data = {name: (("time", "particle"), arr.astype(np.float32)) for name, arr in
+            (("x", x), ("y", y), ("u", 0.3 - 0.8 * y), ("v", -0.2 + 0.5 * x), ("p", 0 * x), ("rho", 0 * x + 1000.0))}
+    data["kind"] = ("particle", np.zeros(x.shape[1], dtype=np.int64))
+    config = ("kernel:\n  name: cubic_spline\n  h_factor: 1.3\ngeometry:\n  name: rectangular_tank\n  width: 1.0\n"
+              "  height: 1.0\n  open_top: false\n  lid_speed: 1.0\nscene:\n  name: cavity\n  fill_ratio: 1.0\n"
+              "fluid:\n  nu: 0.01\nmethod:\n  name: improved_shifting\n")
+    return xr.Dataset(data, coords={"time": [9.0, 10.0], "particle": np.arange(x.shape[1])},
+                      attrs={"config": config, "derived_dx": dx, "derived_h": 1.3 * dx, "derived_mass": 1000.0 * dx * dx})
+
+
+def test_cavity_figure_draws_the_mls_centre_lines_and_ghia_s_points(tmp_path, monkeypatch, run_dir):
+    """centrelines.png's data: the SPH line is the first-order MLS interpolation of the particles (here
+    exact, the fields being linear) along x = L/2 and y = L/2 between the outer particle rows; the
+    markers are Ghia, Ghia & Shin 1982's Re = 100 columns (plugins/data); drawn only for a cavity run."""
+    from plugins.validations import GHIA_U, GHIA_V, reference_table
+
+    ds = _cavity_dataset()
+    flow = plot.cavity_flow(ds)
+    assert flow is not None and flow.reynolds == pytest.approx(100.0) and flow.side == 1.0
+    ax_u, ax_v = plot.cavity_figure(ds, flow).axes
+    sph_u, ghia_u = ax_u.lines
+    sph_v, ghia_v = ax_v.lines
+    y = sph_u.get_ydata()
+    assert y.min() == pytest.approx(0.025) and y.max() == pytest.approx(0.975)
+    np.testing.assert_allclose(sph_u.get_xdata(), 0.3 - 0.8 * y, atol=1e-6)
+    np.testing.assert_allclose(sph_v.get_ydata(), -0.2 + 0.5 * sph_v.get_xdata(), atol=1e-6)
+    np.testing.assert_allclose(ghia_u.get_xdata(), reference_table(GHIA_U)[:, 1])
+    np.testing.assert_allclose(ghia_v.get_ydata(), reference_table(GHIA_V)[:, 1])
+    assert "Re = 100, dx = L/20" in ax_u.get_title(loc="left")
+    folder = tmp_path / "cavity"
+    folder.mkdir()
+    ds.to_netcdf(folder / "sim.nc")
+    drawn = _record_figures(monkeypatch)
+    assert plot.main([str(folder), "--out", str(tmp_path / "f")]) == 0
+    assert "centrelines.png" in drawn
+    _assert_png(tmp_path / "f" / "centrelines.png")
+    with plot.load(run_dir) as other:
+        assert plot.cavity_flow(other) is None
+
+
 def test_loads_figure_draws_the_three_series_and_only_for_a_run_with_loads(run_dir):
     """loads.png's data: tank_force_x, tank_force_y and tank_moment against probe_time, one panel each,
     the run's own numbers; no figure for a run without scene.tank_loads (the synthetic sloshing run)."""

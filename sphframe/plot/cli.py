@@ -12,7 +12,8 @@ from sphframe.plot.run_data import PlotError, choose_probe, load, nearest_frame,
 from sphframe.plot.series import compare_figure, loads_figure, probes_figure
 from sphframe.plot.snapshots import surface_figure, velocity_figure, write_animation
 from sphframe.plot.sweep import RESONANCE_DIMS, ablation_table, resonance_figure
-from sphframe.plot.validation import channel_flow, channel_profile_figure, dam_break_column, surge_figure
+from sphframe.plot.validation import (cavity_figure, cavity_flow, channel_flow, channel_profile_figure,
+                                      dam_break_column, surge_figure)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -101,6 +102,9 @@ def run_figures(args: argparse.Namespace) -> list[str]:
         flow = channel_flow(ds)
         if flow is not None:
             written.append(save(channel_profile_figure(ds, flow), os.path.join(out, "profile.png")))
+        cavity = cavity_flow(ds)
+        if cavity is not None:
+            written.append(save(cavity_figure(ds, cavity), os.path.join(out, "centrelines.png")))
         if args.animate:
             written.append(write_animation(ds, os.path.join(out, "animation.gif"), fps=args.fps))
             print(written[-1])

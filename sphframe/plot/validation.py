@@ -156,3 +156,72 @@ def channel_profile_figure(ds: xr.Dataset, flow: ChannelFlow) -> "Figure":
     ax_err.set_title("error against Morris, Fox & Zhu 1997", loc="left")
     ax_err.grid(alpha=0.3)
     return fig
+
+
+@dataclass
+class CavityFlow:
+    """A lid-driven square cavity read from a run's stored config: its side L, lid speed U, Reynolds
+    number, the run's kernel and smoothing length and the particle mass."""
+
+    side: float
+    speed: float
+    reynolds: float
+    kernel: object
+    h: float
+    mass: float
+
+
+def cavity_flow(ds: xr.Dataset) -> CavityFlow | None:
+    """The lid-driven cavity of a run (geometry rectangular_tank with a moving lid, square, full, at
+    one of Ghia et al.'s Reynolds numbers); None for any other run."""
+    from plugins.validations import GHIA_U, ghia_profile
+    from sphframe.registry import build
+
+    cfg = stored_config(ds)
+    geom, fluid, scene = cfg.get("geometry"), cfg.get("fluid") or {}, cfg.get("scene") or {}
+    if not isinstance(geom, dict) or geom.get("name") != "rectangular_tank" or not geom.get("lid_speed"):
+        return None
+    side, speed, nu = float(geom["width"]), float(geom["lid_speed"]), float(fluid.get("nu") or 0.0)
+    if abs(float(geom["height"]) - side) > 1e-9 * side or nu <= 0 or float(scene.get("fill_ratio", 0)) < 1.0:
+        return None
+    reynolds = abs(speed) * side / nu
+    if ghia_profile(GHIA_U, reynolds) is None or "kernel" not in cfg:
+        return None
+    return CavityFlow(side, speed, reynolds, build("kernel", cfg["kernel"]), float(ds.attrs["derived_h"]),
+                      float(ds.attrs["derived_mass"]))
+
+
+def cavity_figure(ds: xr.Dataset, flow: CavityFlow, average_last: float = 0.25) -> "Figure":
+    """u / U on the vertical centre line and v / U on the horizontal one, SPH (first-order MLS from the
+    fluid particles, averaged over the frames of the last ``average_last`` of the run, as validation
+    cavity_centrelines compares them) against Ghia, Ghia & Shin (1982), Tables I and II."""
+    from matplotlib.figure import Figure
+
+    from plugins.validations import GHIA_U, GHIA_V, averaged_frames, centreline_velocities, ghia_column, reference_table
+
+    ref_u, ref_v = reference_table(GHIA_U), reference_table(GHIA_V)
+    column = ghia_column(GHIA_U, flow.reynolds)
+    frames = averaged_frames(ds.time.values, average_last)
+    dx = float(ds.attrs["derived_dx"])
+    line = np.linspace(0.5 * dx, flow.side - 0.5 * dx, 81)  # the lattice's outer particle rows: no extrapolation
+    su, sv = centreline_velocities(ds, frames, line, line, flow.side, flow.kernel, flow.h, flow.mass)
+    fig = Figure(figsize=(10.0, 4.2), layout="constrained")
+    ax_u, ax_v = fig.subplots(1, 2)
+    t0, t1 = float(ds.time.values[frames[0]]), float(ds.time.values[-1])
+    label = f"SPH, mean of t = {t0:.3g}-{t1:.3g} s"
+    ax_u.plot(su.mean(axis=0) / flow.speed, line / flow.side, lw=1.2, label=label)
+    ax_u.plot(ref_u[:, column], ref_u[:, 0], ls="none", marker="o", ms=4, mfc="none", color="k",
+              label="Ghia, Ghia & Shin 1982")
+    ax_u.set_xlabel("u / U on x = L/2")
+    ax_u.set_ylabel("y / L")
+    ax_v.plot(line / flow.side, sv.mean(axis=0) / flow.speed, lw=1.2, label=label)
+    ax_v.plot(ref_v[:, 0], ref_v[:, column], ls="none", marker="o", ms=4, mfc="none", color="k",
+              label="Ghia, Ghia & Shin 1982")
+    ax_v.set_xlabel("x / L")
+    ax_v.set_ylabel("v / U on y = L/2")
+    method = str((stored_config(ds).get("method") or {}).get("name", ""))
+    ax_u.set_title(f"lid-driven cavity, Re = {flow.reynolds:.4g}, dx = L/{flow.side / dx:.3g}, {method}", loc="left")
+    for ax in (ax_u, ax_v):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    return fig

@@ -1,0 +1,194 @@
+"""Lid-driven square cavity at Re = 100 against Ghia, Ghia & Shin 1982 (J. Comput. Phys. 48:387, Tables I
+and II: u on the vertical and v on the horizontal centre line of the steady flow, 129 x 129 multigrid;
+plugins/data/ghia1982_table{1,2}_*.csv).
+
+The scene (``scene=cavity``): L = 1 m, the lid moving along itself at U = 1 m/s (``geometry.lid_speed``;
+its particles carry (U, 0) and stay where they are laid), nu = 0.01 m^2/s, no gravity, the symplectic
+integrator and ``method=improved_shifting``, to t = 10 L / U. The validation ``cavity_centrelines``
+interpolates the SPH velocity at Ghia et al.'s 15 + 15 interior points by first-order MLS, averages the
+frames of the last quarter of the run and takes the RMS of (SPH - Ghia) / U.
+
+Measured (session 39, dx = L/40): the flow is steady from t = 7 s (the single-frame error falls from
+0.094 at 1 s to 0.02-0.04 after 7 s, the particles' noise); averaged over 7.5-10 s, 0.021 (over
+11.25-15 s of a 15 s run, 0.023). At L/80 (to 12 s, 9-12 s averaged) 0.0114: first order. The other methods (dx = L/40, docs/validation.md): ``method=improved``
+0.155 at 15 s (no shifting: the particles disorder and the profiles with them); ``method=traditional``
+stops at t = 0.25 s, a fluid particle through the lid's dynamic wall particles at the top right corner;
+traditional with shifting runs, but its dynamic walls push the water off the lid (a gap of 1 dx
+opens under it by t = 4 s), the flow dies out and the error is 0.31.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+L = 1.0
+U = 1.0
+
+
+def test_ghia_tables_give_the_re100_profiles() -> None:
+    """The reader picks Ghia et al.'s Re = 100 columns (within 1 %), drops the wall points and keeps the
+    15 interior ones; Table I's minimum u / U = -0.21090 at y = 0.4531 and Table II's extremes v / U =
+    0.17527 at x = 0.2344 and -0.24533 at x = 0.8047, as printed in the paper."""
+    from plugins.validations import GHIA_U, GHIA_V, ghia_profile, ghia_reynolds_numbers
+
+    u, v = ghia_profile(GHIA_U, 100.0), ghia_profile(GHIA_V, 100.4)
+    assert u.shape == v.shape == (15, 2)
+    assert 0 < u[:, 0].min() and u[:, 0].max() < 1
+    k = int(np.argmin(u[:, 1]))
+    assert (u[k, 0], u[k, 1]) == (0.4531, -0.21090)
+    assert (v[np.argmax(v[:, 1])] == [0.2344, 0.17527]).all()
+    assert (v[np.argmin(v[:, 1])] == [0.8047, -0.24533]).all()
+    assert ghia_reynolds_numbers() == [100, 400, 1000, 3200, 5000, 7500, 10000]
+    assert ghia_profile(GHIA_U, 150.0) is None
+
+
+def test_mls_interpolation_is_exact_for_a_linear_field_at_a_wall() -> None:
+    """First-order MLS (Dilts 1999) reproduces a linear field exactly, also at points whose support the
+    particles fill on one side only, next to a wall: f = 2 + 3 x - 5 y on a lattice filling y < 1,
+    sampled up to the wall line. A Shepard average, the zeroth-order interpolation, is off there:
+    by 0.048 at 0.01 from the wall line and 0.080 on it (measured), exact 0.1 (3 h) away."""
+    from plugins.kernels import cubic_spline_w
+    from plugins.validations import mls_interpolate
+    from sphframe.registry import build
+
+    dx = 0.025
+    h = 1.3 * dx
+    kernel = build("kernel", {"name": "cubic_spline"})
+    sigma = kernel.sigma(h, 2)
+    gx, gy = np.meshgrid(np.arange(dx / 2, 1, dx), np.arange(dx / 2, 1, dx))
+    x, y = gx.ravel(), gy.ravel()
+    f = 2 + 3 * x - 5 * y
+    vol = np.full(len(x), dx * dx)
+    py = np.array([0.5, 0.9, 0.97, 0.99, 1.0])
+    px = np.full(len(py), 0.5)
+    exact = 2 + 3 * px - 5 * py
+    got = mls_interpolate(px, py, x, y, vol, f, h, kernel.w_func, sigma)
+    assert np.abs(got - exact).max() < 1e-10
+    w = cubic_spline_w
+    shepard = [sum(vol[j] * w(math.hypot(x[j] - a, y[j] - b), 1 / h, sigma) * f[j] for j in range(len(x)))
+               / sum(vol[j] * w(math.hypot(x[j] - a, y[j] - b), 1 / h, sigma) for j in range(len(x)))
+               for a, b in zip(px, py)]
+    assert abs(shepard[-1] - exact[-1]) > 0.05  # the wall point: one-sided support
+
+
+def test_mls_interpolation_falls_back_where_the_particles_cannot_fix_a_plane() -> None:
+    """A point whose neighbours lie on one line (a lone row: the moment matrix is singular) takes their
+    Shepard average, and a point with no particle in reach is NaN, instead of the validation failing
+    (a void in a disordered run did that to the accuracy study's improved/wendland member at L/30)."""
+    from plugins.validations import mls_interpolate
+    from sphframe.registry import build
+
+    dx = 0.025
+    h = 1.3 * dx
+    kernel = build("kernel", {"name": "cubic_spline"})
+    x = np.arange(dx / 2, 1, dx)
+    y = np.full(len(x), 0.5)
+    f = 1 + x
+    got = mls_interpolate(np.array([0.5, 0.5]), np.array([0.51, 0.9]), x, y, np.full(len(x), dx * dx), f, h,
+                          kernel.w_func, kernel.sigma(h, 2))
+    assert got[0] == pytest.approx(1.5, abs=1e-12)  # the row's Shepard average, symmetric about x = 0.5
+    assert math.isnan(got[1])
+
+
+@pytest.fixture(scope="module")
+def cavity(tmp_path_factory):
+    from conftest import run_scene
+
+    return run_scene(tmp_path_factory.mktemp("cavity"), "scene=cavity", "method=improved_shifting")
+
+
+def test_centre_line_velocities_follow_ghia(cavity) -> None:
+    """The scene's default (dx = L/40, improved_shifting, to 10 s, frames of 7.5-10 s averaged) against
+    Ghia et al.'s Re = 100 profiles. Measured (session 39): cavity 0.0206, cavity_u 0.0204, cavity_v
+    0.0208 of U; unsteady 0.0137 (the particles' noise); a 15 s run's last quarter gave 0.023, 0.021,
+    0.024 and 0.013. The bounds are 1.5x the larger."""
+    sim, ds = cavity
+    assert ds.attrs["error_metrics"].split() == ["cavity", "cavity_u", "cavity_v", "cavity_unsteady"]
+    assert ds.attrs["error_cavity"] < 0.035
+    assert ds.attrs["error_cavity_u"] < 0.035
+    assert ds.attrs["error_cavity_v"] < 0.035
+    assert ds.attrs["error_cavity_unsteady"] < 0.02
+    assert "Ghia" in ds.attrs["error_cavity_reference"] and "Re = 100" in ds.attrs["error_cavity_reference"]
+
+
+def test_primary_vortex_strength(cavity) -> None:
+    """The primary vortex's return flow, the minimum of u on x = L/2, within 10 % of Ghia et al.'s
+    -0.2109 U at y = 0.453 L, and its place within 2 dx. Measured (session 39): -0.208 U at y = 0.45 L."""
+    from plugins.validations import averaged_frames, centreline_velocities
+
+    sim, ds = cavity
+    line = np.linspace(0.05, 0.95, 91)
+    su, _ = centreline_velocities(ds, averaged_frames(ds.time.values, 0.25), line, line[:1], L,
+                                  sim.plugins["kernel"], sim.derived.h, sim.derived.mass)
+    u = su.mean(axis=0) / U
+    k = int(np.argmin(u))
+    assert abs(u[k] - -0.2109) < 0.1 * 0.2109, u[k]
+    assert abs(line[k] - 0.4531) < 2 * sim.derived.dx, line[k]
+
+
+def test_the_lid_moves_in_place_and_the_water_stays_in(cavity) -> None:
+    """The lid's particles (above y = L) carry (U, 0) in every frame and never move; every other wall
+    particle is at rest; the fluid stays inside the box, with its mass exact."""
+    sim, ds = cavity
+    wall = ds.kind.values != 0
+    lid = wall & (ds.y.values[0] > L)
+    assert lid.sum() > 0 and (wall & ~lid).sum() > 0
+    assert np.all(ds.u.values[:, lid] == U) and np.all(ds.v.values[:, lid] == 0)
+    assert np.all(ds.u.values[:, wall & ~lid] == 0) and np.all(ds.v.values[:, wall & ~lid] == 0)
+    assert np.all(ds.x.values[:, wall] == ds.x.values[0, wall]) and np.all(ds.y.values[:, wall] == ds.y.values[0, wall])
+    fluid = ds.kind.values == 0
+    assert ds.x.values[:, fluid].min() > 0 and ds.x.values[:, fluid].max() < L
+    assert ds.y.values[:, fluid].min() > 0 and ds.y.values[:, fluid].max() < L
+    assert ds.attrs["status"] == "complete"
+
+
+def test_a_lid_needs_a_closed_tank(config) -> None:
+    """geometry.lid_speed with an open top stops before any compute, naming both keys and what is allowed."""
+    from sphframe.registry import ConfigError
+    from sphframe.simulation import Simulation
+
+    with pytest.raises(ConfigError) as err:
+        Simulation.build(config("scene=cavity", "geometry.open_top=true"))
+    msg = str(err.value)
+    assert "geometry.lid_speed = 1" in msg and "geometry.open_top = true" in msg
+    assert "allowed: geometry.lid_speed = 0 or geometry.open_top = false" in msg
+
+
+@pytest.mark.parametrize("override, reason", [
+    ("fluid.nu=0.0066667", "Re = U L / nu = 150 is not one of Ghia et al.'s (100, 400, 1000, 3200"),
+    ("geometry.width=1.2", "the tank is 1.2 x 1 m; Ghia et al.'s cavity is square"),
+    ("geometry.lid_speed=0", "geometry 'rectangular_tank' has no moving lid"),
+])
+def test_the_validation_says_why_it_cannot_judge_a_run(config, override: str, reason: str) -> None:
+    """A cavity that is not Ghia et al.'s (another Re, not square, no lid) is run without the validation,
+    which says why (the reason is written to sim.nc as validation_left_out)."""
+    from sphframe.simulation import Simulation
+
+    sim = Simulation.build(config("scene=cavity", override))
+    assert not sim.validations
+    assert sim.validations_skipped["cavity_centrelines"].startswith(reason)
+
+
+def test_ghia_re400_is_picked_when_the_run_is_at_re400(config) -> None:
+    """At nu = U L / 400 the validation judges the run against the Re = 400 columns."""
+    from sphframe.simulation import Simulation
+
+    sim = Simulation.build(config("scene=cavity", "fluid.nu=0.0025"))
+    assert [v.name for v in sim.validations] == ["cavity_centrelines"]
+    assert sim.validations[0].reynolds(sim) == pytest.approx(400.0)
+
+
+@pytest.mark.slow
+def test_centre_line_error_converges_at_first_order(tmp_path_factory) -> None:
+    """dx = L/80 to 12 s (frames of 9-12 s averaged) against the default-suite's L/40. Measured (session
+    39): 0.0114 against 0.023, order 1.0. Asserted: below 0.016, and at most 0.65 of the L/40 bound
+    run's error, order >= 0.6. About 7 min on one thread."""
+    from conftest import run_scene
+
+    _, coarse = run_scene(tmp_path_factory.mktemp("cavity_40"), "scene=cavity", "method=improved_shifting")
+    _, fine = run_scene(tmp_path_factory.mktemp("cavity_80"), "scene=cavity", "method=improved_shifting",
+                        "run.dx=0.0125", "run.t_end=12", "scene.output_dt=1")
+    assert fine.attrs["error_cavity"] < 0.016
+    assert fine.attrs["error_cavity"] < 0.65 * coarse.attrs["error_cavity"]
