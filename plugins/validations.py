@@ -681,9 +681,9 @@ class CavityCentrelines(Validation):
         re = self.reynolds(sim)
         u_ref, v_ref = ghia_profile(GHIA_U, re), ghia_profile(GHIA_V, re)
         late = averaged_frames(ds.time.values, self.p["average_last"])
-        su, sv = centreline_velocities(ds, late, u_ref[:, 0] * side, v_ref[:, 0] * side, side,
+        su, sv = centreline_velocities(ds, late, u_ref[:, 0] * side, lid_frame(v_ref[:, 0], speed) * side, side,
                                        sim.plugins["kernel"], sim.derived.h, sim.derived.mass)
-        samples = np.concatenate([su, sv], axis=1) / speed
+        samples = np.concatenate([su / speed, sv / abs(speed)], axis=1)
         rel = samples.mean(axis=0) - np.concatenate([u_ref[:, 1], v_ref[:, 1]])
         n_u = len(u_ref)
         times = ds.time.values
@@ -701,6 +701,13 @@ class CavityCentrelines(Validation):
             Metric("cavity_unsteady", float(samples.std(axis=0).mean()), "standard deviation over the averaged "
                    "frames of the interpolated velocities / U, averaged over the 30 points", cite),
         ]
+
+
+def lid_frame(x_over_l: np.ndarray, speed: float) -> np.ndarray:
+    """x / L of Ghia et al.'s points in a cavity whose lid moves at ``speed``: theirs moves towards +x;
+    a lid moving towards -x gives their flow mirrored, u(x, y) -> -u(L - x, y) and v(x, y) -> v(L - x, y),
+    so u / U on x = L/2 compares as it is and v / |U| at L - x."""
+    return x_over_l if speed >= 0 else 1.0 - x_over_l
 
 
 def averaged_frames(times: np.ndarray, last: float) -> np.ndarray:

@@ -130,7 +130,7 @@ def test_primary_vortex_strength(cavity) -> None:
 
 def test_the_lid_moves_in_place_and_the_water_stays_in(cavity) -> None:
     """The lid's particles (above y = L) carry (U, 0) in every frame and never move; every other wall
-    particle is at rest; the fluid stays inside the box, with its mass exact."""
+    particle is at rest; the fluid stays inside the box."""
     sim, ds = cavity
     wall = ds.kind.values != 0
     lid = wall & (ds.y.values[0] > L)
@@ -142,6 +142,26 @@ def test_the_lid_moves_in_place_and_the_water_stays_in(cavity) -> None:
     assert ds.x.values[:, fluid].min() > 0 and ds.x.values[:, fluid].max() < L
     assert ds.y.values[:, fluid].min() > 0 and ds.y.values[:, fluid].max() < L
     assert ds.attrs["status"] == "complete"
+
+
+def test_a_lid_moving_towards_minus_x_is_judged_against_ghia_mirrored(cavity, config, tmp_path) -> None:
+    """Ghia et al.'s lid moves towards +x. The scene's run mirrored about x = L/2 (x -> L - x, u -> -u)
+    is the cavity with its lid moving towards -x; judged as such (geometry.lid_speed = -1), its metrics
+    are the run's own, to the float32 rounding of the mirrored positions."""
+    from plugins.validations import evaluate_all
+    from sphframe.simulation import Simulation
+
+    sim, ds = cavity
+    mirrored = ds.copy(deep=True)
+    mirrored["x"] = L - ds.x
+    mirrored["u"] = -ds.u
+    path = str(tmp_path / "mirrored.nc")
+    mirrored.to_netcdf(path)
+    backwards = Simulation.build(config("scene=cavity", "method=improved_shifting", "geometry.lid_speed=-1"))
+    assert [v.name for v in backwards.validations] == ["cavity_centrelines"]
+    metrics = {m.name: m.value for m in evaluate_all(backwards.validations, path, backwards)}
+    for name in ("cavity", "cavity_u", "cavity_v", "cavity_unsteady"):
+        assert metrics[name] == pytest.approx(ds.attrs[f"error_{name}"], rel=1e-4, abs=1e-6), name
 
 
 def test_a_lid_needs_a_closed_tank(config) -> None:
@@ -184,7 +204,7 @@ def test_ghia_re400_is_picked_when_the_run_is_at_re400(config) -> None:
 def test_centre_line_error_converges_at_first_order(tmp_path_factory) -> None:
     """dx = L/80 to 12 s (frames of 9-12 s averaged) against the default-suite's L/40. Measured (session
     39): 0.0114 against 0.023, order 1.0. Asserted: below 0.016, and at most 0.65 of the L/40 bound
-    run's error, order >= 0.6. About 7 min on one thread."""
+    run's error, order >= 0.6. Session 39: 239 s for both runs on two threads (-n 0)."""
     from conftest import run_scene
 
     _, coarse = run_scene(tmp_path_factory.mktemp("cavity_40"), "scene=cavity", "method=improved_shifting")

@@ -197,7 +197,8 @@ def cavity_figure(ds: xr.Dataset, flow: CavityFlow, average_last: float = 0.25) 
     cavity_centrelines compares them) against Ghia, Ghia & Shin (1982), Tables I and II."""
     from matplotlib.figure import Figure
 
-    from plugins.validations import GHIA_U, GHIA_V, averaged_frames, centreline_velocities, ghia_column, reference_table
+    from plugins.validations import (GHIA_U, GHIA_V, averaged_frames, centreline_velocities, ghia_column, lid_frame,
+                                     reference_table)
 
     ref_u, ref_v = reference_table(GHIA_U), reference_table(GHIA_V)
     column = ghia_column(GHIA_U, flow.reynolds)
@@ -214,11 +215,11 @@ def cavity_figure(ds: xr.Dataset, flow: CavityFlow, average_last: float = 0.25) 
               label="Ghia, Ghia & Shin 1982")
     ax_u.set_xlabel("u / U on x = L/2")
     ax_u.set_ylabel("y / L")
-    ax_v.plot(line / flow.side, sv.mean(axis=0) / flow.speed, lw=1.2, label=label)
-    ax_v.plot(ref_v[:, 0], ref_v[:, column], ls="none", marker="o", ms=4, mfc="none", color="k",
-              label="Ghia, Ghia & Shin 1982")
+    ax_v.plot(line / flow.side, sv.mean(axis=0) / abs(flow.speed), lw=1.2, label=label)
+    ax_v.plot(lid_frame(ref_v[:, 0], flow.speed), ref_v[:, column], ls="none", marker="o", ms=4, mfc="none",
+              color="k", label="Ghia, Ghia & Shin 1982" + (", mirrored (the lid moves towards -x)" if flow.speed < 0 else ""))
     ax_v.set_xlabel("x / L")
-    ax_v.set_ylabel("v / U on y = L/2")
+    ax_v.set_ylabel("v / |U| on y = L/2")
     method = str((stored_config(ds).get("method") or {}).get("name", ""))
     ax_u.set_title(f"lid-driven cavity, Re = {flow.reynolds:.4g}, dx = L/{flow.side / dx:.3g}, {method}", loc="left")
     for ax in (ax_u, ax_v):
