@@ -11,7 +11,7 @@ import cmath
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import xarray as xr
@@ -594,12 +594,14 @@ def ghia_profile(name: str, reynolds: float) -> np.ndarray | None:
 
 
 def ghia_reynolds_numbers(name: str = GHIA_U) -> list[float]:
+    """The Reynolds numbers of a Ghia et al. table's columns, in their order."""
     with open(REFERENCE_DATA / name) as fh:
         return [float(label[len("Re"):]) for label in fh.readline().strip().split(",")[1:]]
 
 
 def mls_interpolate(px: np.ndarray, py: np.ndarray, x: np.ndarray, y: np.ndarray, vol: np.ndarray,
-                    values: np.ndarray, h: float, w_func, sigma: float, support: float = 2.0,
+                    values: np.ndarray, h: float, w_func: Callable[[float, float, float], float], sigma: float,
+                    support: float = 2.0,
                     det_min: float = 1e-4) -> np.ndarray:
     """First-order moving-least-squares interpolation of particle ``values`` at the points (px, py)
     (Dilts 1999, Int. J. Numer. Meth. Eng. 44:1115; the linear correction Colagrossi & Landrini 2003
