@@ -212,3 +212,18 @@ def test_centre_line_error_converges_at_first_order(tmp_path_factory) -> None:
                         "run.dx=0.0125", "run.t_end=12", "scene.output_dt=1")
     assert fine.attrs["error_cavity"] < 0.016
     assert fine.attrs["error_cavity"] < 0.65 * coarse.attrs["error_cavity"]
+
+
+@pytest.mark.slow
+def test_re400_at_l80_follows_ghia(tmp_path_factory) -> None:
+    """Re = 400 (nu = U L / 400) at dx = L/80 to 30 s, frames of 22.5-30 s averaged, against Ghia et
+    al.'s Re = 400 columns. Measured (session 39, one thread, 17.5 min): cavity 0.0335 (u 0.0236, v
+    0.0411), unsteady 0.0169; at L/40 the same run gives 0.128 (the thinner boundary layers need the finer
+    dx). Asserted: below 0.05, and the v line below 0.06."""
+    from conftest import run_scene
+
+    _, ds = run_scene(tmp_path_factory.mktemp("cavity_re400"), "scene=cavity", "method=improved_shifting",
+                      "fluid.nu=0.0025", "run.dx=0.0125", "run.t_end=30", "scene.output_dt=1")
+    assert "Re = 400" in ds.attrs["error_cavity_reference"]
+    assert ds.attrs["error_cavity"] < 0.05
+    assert ds.attrs["error_cavity_v"] < 0.06
