@@ -228,6 +228,46 @@ class ShepardDensity(Correction):
                                fields={"rho_new": 0.0})]
 
 
+def summation_term(skip_kind: int) -> Term:
+    """rho_i = sum_j m_j W_ij, the particle itself included, over every neighbour but those of
+    ``skip_kind`` (the repulsive particles on the wall line, which do not continue the lattice)."""
+    return Term(
+        name="summation_density",
+        doc=summation_term.__doc__ or "",
+        reason="summation selected",
+        needs_w=True,
+        init="sd_rho = m[i] * kernel_w(0.0, hinv, sigma)",
+        pair=f"""
+            if kind_j != {int(skip_kind)}:
+                sd_rho += m_j * w
+        """,
+        accumulators={"sd_rho": "rho_new"},
+    )
+
+
+@register
+class SummationDensity(Correction):
+    """Summation density every N steps (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30:543, eq. 2.7):
+    rho_i = sum_j m_j W_ij over the fluid and the wall particles that continue the lattice (dynamic and
+    dummy particles; not cdsbt's repulsive row on the wall line). Unlike Shepard and MLS, which filter
+    the density field the continuity equation carries, it resets the density from the particles'
+    positions alone, so an error that the positions do not show (a drift that particle shifting leaves
+    in a closed box) is removed. Only for flows whose supports are full: at a free surface the missing
+    neighbours make it low, so a free-surface scene refuses it.
+    """
+
+    name = "summation"
+    params = (Param("every", int, 20, "reset the density every N steps", low=1, high=10000),)
+    needs_full_supports = True  # refused with a free surface (sphframe.configure.check_full_supports)
+
+    def passes(self) -> list[CorrectionPass]:
+        from sphframe.state import WALL_REPULSIVE
+
+        return [CorrectionPass("summation", [summation_term(WALL_REPULSIVE)], f"correction 'summation': density "
+                               f"summed from the positions every {self.p['every']} steps", schedule="every",
+                               every=int(self.p["every"]), after=reinitialise_density, fields={"rho_new": 0.0})]
+
+
 def mls_matrix_term(det_min: float) -> Term:
     """A_i = sum_j W_ij V_j [1, x_ij, y_ij]^T [1, x_ij, y_ij] (self included); beta_i = A_i^-1 (1, 0, 0)."""
     return Term(

@@ -104,6 +104,7 @@ def configure(sim: "Simulation") -> None:
     check_periodic(sim, dx, kernel.support * h)
     check_body_force(sim)
     check_relaxable(sim)
+    check_full_supports(sim, geom)
     place_probes(sim, poly, h, depth)
     g = sim.scene["gravity"]
     v_ref = sim.fluid["v_max"] or math.sqrt(2.0 * max(g, 1e-12) * depth)
@@ -150,6 +151,28 @@ def check_periodic(sim: "Simulation", dx: float, support: float) -> None:
         if sim.scene[block]:
             raise ConfigError(f"scene.{block} = {sim.scene[block]} in geometry {geom.name!r}, which is periodic "
                               f"in x; allowed: scene.{block} = []")
+
+
+def free_surface(sim: "Simulation", geom: registry.Plugin) -> str:
+    """Why the scene's water has a free surface ('' when it fills a closed tank)."""
+    scene = sim.scene
+    reasons = [(f"scene.fill_ratio = {scene['fill_ratio']}", scene["fill_ratio"] < 1.0),
+               (f"scene.column_width = {scene['column_width']}", scene["column_width"] > 0),
+               (f"scene.initial_wave_amplitude = {scene['initial_wave_amplitude']}", scene["initial_wave_amplitude"] > 0),
+               ("geometry.open_top = true", bool(geom.p.get("open_top", False)))]
+    return " and ".join(text for text, holds in reasons if holds)
+
+
+def check_full_supports(sim: "Simulation", geom: registry.Plugin) -> None:
+    """A correction that needs every support full (the summation density) is refused with a free surface."""
+    for name, corr in sim.corrections.items():
+        if getattr(corr, "needs_full_supports", False):
+            surface = free_surface(sim, geom)
+            if surface:
+                raise ConfigError(f"correction {name!r} with {surface}: the water has a free surface, where the "
+                                  f"summation density reads low; allowed: {name!r} in a tank the water fills "
+                                  f"(scene.fill_ratio = 1, no column or wave, a lid), or correction 'mls' or "
+                                  f"'shepard' for a free surface")
 
 
 def check_body_force(sim: "Simulation") -> None:

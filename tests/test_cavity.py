@@ -113,6 +113,27 @@ def test_centre_line_velocities_follow_ghia(cavity) -> None:
     assert "Ghia" in ds.attrs["error_cavity_reference"] and "Re = 100" in ds.attrs["error_cavity_reference"]
 
 
+def test_shifting_drifts_the_closed_box_s_density_and_the_summation_density_does_not(tmp_path) -> None:
+    """Particle shifting moves particles without correcting their density. In the closed box, with MLS
+    (the scene's improved_shifting), which filters the carried density but keeps its mean, the fluid's
+    mean density creeps up: measured 1.0128, 1.0183, 1.0216, 1.0241 rho0 at 0.5, 1, 1.5, 2 s (1.057 at
+    10 s). With the summation density in place of MLS (correction=[kgc,summation,shifting,spray]),
+    which reads the positions, it settles: measured 1.0051, 1.0054, 1.0054 rho0 at 1, 1.5, 2 s.
+    Asserted: the MLS run above 1.015 at 2 s; the summation run within 0.01 of rho0 at every frame and
+    within 0.001 over its last three. (The summation variant is not the scene's method: at L/80 it let a
+    particle through the wall line at the top-right corner within 1.3 s, docs/validation.md.)"""
+    from conftest import run_scene
+
+    short = ("scene=cavity", "method=improved_shifting", "run.t_end=2", "scene.output_dt=0.5")
+    _, mls = run_scene(tmp_path / "mls", *short)
+    _, summed = run_scene(tmp_path / "summation", *short, "correction=[kgc,summation,shifting,spray]")
+    fluid = mls.kind.values == 0
+    assert mls.rho.values[-1, fluid].mean() / 1000.0 > 1.015
+    mean = summed.rho.values[:, fluid].mean(axis=1) / 1000.0
+    assert np.abs(mean - 1).max() < 0.01, mean
+    assert np.ptp(mean[-3:]) < 0.001, mean
+
+
 def test_primary_vortex_strength(cavity) -> None:
     """The primary vortex's return flow, the minimum of u on x = L/2, within 10 % of Ghia et al.'s
     -0.2109 U at y = 0.453 L, and its place within 2 dx. Measured (session 39): -0.208 U at y = 0.45 L."""

@@ -170,3 +170,35 @@ def test_mls_is_exact_for_a_linear_density_where_shepard_is_not(config) -> None:
         errs[method] = np.abs(f["rho"][fl] - (1000.0 + 50.0 * f["y"][fl])).max()
     assert errs["mls"] < 1e-8
     assert errs["shepard"] > 1e-3
+
+
+@pytest.mark.parametrize("method", ["improved", "traditional"])
+def test_summation_density_is_rho0_on_the_lattice_and_ignores_the_carried_density(config, method: str) -> None:
+    """The summation density (Monaghan 1992) sum_j m_j W_ij of the cavity's start lattice, with cdsbt's
+    dummies or the dynamic wall particles continuing it past the walls (cdsbt's repulsive row left out),
+    is rho0 at every fluid particle to the lattice sum of the cubic spline at h = 1.3 dx (measured
+    0.999947 everywhere, corners included), whatever density the particles carried before: unlike
+    Shepard and MLS, which filter the carried field and keep a uniform drift, it reads the positions."""
+    sim = Simulation.build(config("scene=cavity", f"method={method}", "correction=[summation]"))
+    f = sim.state.fields
+    fluid = f["kind"] == 0
+    f["rho"][fluid] = 1.06 * sim.derived.rho0  # a drift: the carried density 6 % high everywhere
+    sim.graph.get("neighbour_search").run()
+    sim.graph.get("summation").run()
+    fluid = f["kind"] == 0
+    assert np.abs(f["rho"][fluid] / sim.derived.rho0 - 0.999947).max() < 1e-5
+
+
+def test_summation_density_is_refused_with_a_free_surface(config) -> None:
+    """At a free surface the summation misses the neighbours above and reads low, so a scene with one
+    stops before any compute, naming what makes the surface and what is allowed."""
+    from sphframe.registry import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        Simulation.build(config("scene=still_tank", "correction=[summation]"))
+    msg = str(err.value)
+    assert "correction 'summation' with scene.fill_ratio = 0.5: the water has a free surface" in msg
+    assert "allowed: 'summation' in a tank the water fills" in msg
+    with pytest.raises(ConfigError, match="scene.column_width = 1"):
+        Simulation.build(config("scene=dam_break", "correction=[summation]", "scene.fill_ratio=1.0"))
+    Simulation.build(config("scene=couette", "correction=[summation]"))  # a full periodic channel is fine
