@@ -228,19 +228,17 @@ class ShepardDensity(Correction):
                                fields={"rho_new": 0.0})]
 
 
-def summation_term(skip_kind: int) -> Term:
-    """rho_i = sum_j m_j W_ij, the particle itself included, over every neighbour but those of
-    ``skip_kind`` (the repulsive particles on the wall line, which do not continue the lattice)."""
+def summation_term() -> Term:
+    """rho_i = sum_j m_j W_ij, the particle itself included, over every neighbour the pass sees (like
+    every SPH sum, the generated pass leaves out cdsbt's repulsive particles on the wall line, which do
+    not continue the lattice: sphframe/codegen.py)."""
     return Term(
         name="summation_density",
         doc=summation_term.__doc__ or "",
         reason="summation selected",
         needs_w=True,
         init="sd_rho = m[i] * kernel_w(0.0, hinv, sigma)",
-        pair=f"""
-            if kind_j != {int(skip_kind)}:
-                sd_rho += m_j * w
-        """,
+        pair="sd_rho += m_j * w",
         accumulators={"sd_rho": "rho_new"},
     )
 
@@ -261,9 +259,7 @@ class SummationDensity(Correction):
     needs_full_supports = True  # refused with a free surface (sphframe.configure.check_full_supports)
 
     def passes(self) -> list[CorrectionPass]:
-        from sphframe.state import WALL_REPULSIVE
-
-        return [CorrectionPass("summation", [summation_term(WALL_REPULSIVE)], f"correction 'summation': density "
+        return [CorrectionPass("summation", [summation_term()], f"correction 'summation': density "
                                f"summed from the positions every {self.p['every']} steps", schedule="every",
                                every=int(self.p["every"]), after=reinitialise_density, fields={"rho_new": 0.0})]
 

@@ -572,12 +572,16 @@ GHIA_V = "ghia1982_table2_v_horizontal_centreline.csv"
 GHIA_CITE = "Ghia, Ghia & Shin 1982, J. Comput. Phys. 48:387, Tables I and II (129 x 129 multigrid)"
 
 
+def ghia_reynolds_numbers(name: str = GHIA_U) -> list[float]:
+    """The Reynolds numbers of a Ghia et al. table's columns, in their order."""
+    with open(REFERENCE_DATA / name) as fh:
+        return [float(label[len("Re"):]) for label in fh.readline().strip().split(",")[1:]]
+
+
 def ghia_column(name: str, reynolds: float) -> int | None:
     """The column of a Ghia et al. table whose Reynolds number is within 1 % of ``reynolds``, or None."""
-    with open(REFERENCE_DATA / name) as fh:
-        head = fh.readline().strip().split(",")
-    for c, label in enumerate(head[1:], start=1):
-        if abs(float(label[len("Re"):]) - reynolds) <= 0.01 * reynolds:
+    for c, tabulated in enumerate(ghia_reynolds_numbers(name), start=1):
+        if abs(tabulated - reynolds) <= 0.01 * reynolds:
             return c
     return None
 
@@ -591,12 +595,6 @@ def ghia_profile(name: str, reynolds: float) -> np.ndarray | None:
     table = reference_table(name)
     inside = (table[:, 0] > 0.0) & (table[:, 0] < 1.0)
     return table[inside][:, [0, c]]
-
-
-def ghia_reynolds_numbers(name: str = GHIA_U) -> list[float]:
-    """The Reynolds numbers of a Ghia et al. table's columns, in their order."""
-    with open(REFERENCE_DATA / name) as fh:
-        return [float(label[len("Re"):]) for label in fh.readline().strip().split(",")[1:]]
 
 
 def mls_interpolate(px: np.ndarray, py: np.ndarray, x: np.ndarray, y: np.ndarray, vol: np.ndarray,
@@ -672,7 +670,7 @@ class CavityCentrelines(Validation):
         if sim.scene["body_force_x"] != 0 or sim.plugins["excitation"].moves:
             return "a body force or an excitation drives the flow too"
         re = self.reynolds(sim)
-        if ghia_profile(GHIA_U, re) is None:
+        if ghia_column(GHIA_U, re) is None:
             return (f"Re = U L / nu = {re:.4g} is not one of Ghia et al.'s "
                     f"({', '.join(f'{r:g}' for r in ghia_reynolds_numbers())})")
         return ""

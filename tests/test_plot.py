@@ -168,6 +168,16 @@ def _record_figures(monkeypatch) -> dict[str, object]:
     return drawn
 
 
+def _plot_dataset(ds: xr.Dataset, folder, out, monkeypatch) -> dict[str, object]:
+    """Write ``ds`` as ``folder/sim.nc``, run ``sphframe-plot folder --out out`` (asserting it succeeds)
+    and return the figures it drew, by file name."""
+    folder.mkdir()
+    ds.to_netcdf(folder / "sim.nc")
+    drawn = _record_figures(monkeypatch)
+    assert plot.main([str(folder), "--out", str(out)]) == 0
+    return drawn
+
+
 def _frame_titles(fig, loc: str = "center") -> list[str]:
     return [ax.get_title(loc=loc) for ax in fig.axes if ax.get_title(loc=loc).startswith("t = ")]
 
@@ -432,11 +442,7 @@ def test_surge_figure_draws_the_front_and_its_error_against_each_experiment():
 def test_surge_png_only_for_a_run_with_a_water_column(tmp_path, monkeypatch, run_dir):
     """``sphframe-plot RUN`` adds surge.png when the run's config has scene.column_width > 0 (a dam
     break), and not for a tank without a column (the synthetic sloshing run)."""
-    folder = tmp_path / "dam"
-    folder.mkdir()
-    _dam_break_dataset().to_netcdf(folder / "sim.nc")
-    drawn = _record_figures(monkeypatch)
-    assert plot.main([str(folder), "--out", str(tmp_path / "f")]) == 0
+    drawn = _plot_dataset(_dam_break_dataset(), tmp_path / "dam", tmp_path / "f", monkeypatch)
     assert sorted(drawn) == ["surface.png", "surge.png", "velocity.png"]
     _assert_png(tmp_path / "f" / "surge.png")
     with plot.load(run_dir) as ds:
@@ -503,11 +509,7 @@ def test_channel_profile_figure_draws_the_rows_the_series_and_their_error(drive,
 def test_profile_png_only_for_a_channel_run(tmp_path, monkeypatch, run_dir):
     """``sphframe-plot RUN`` adds profile.png for a Poiseuille or Couette run, not for a tank (the
     synthetic sloshing run)."""
-    folder = tmp_path / "couette"
-    folder.mkdir()
-    _channel_dataset("couette").to_netcdf(folder / "sim.nc")
-    drawn = _record_figures(monkeypatch)
-    assert plot.main([str(folder), "--out", str(tmp_path / "f")]) == 0
+    drawn = _plot_dataset(_channel_dataset("couette"), tmp_path / "couette", tmp_path / "f", monkeypatch)
     assert "profile.png" in drawn
     _assert_png(tmp_path / "f" / "profile.png")
     with plot.load(run_dir) as ds:
@@ -549,11 +551,7 @@ def test_cavity_figure_draws_the_mls_centre_lines_and_ghia_s_points(tmp_path, mo
     np.testing.assert_allclose(ghia_u.get_xdata(), reference_table(GHIA_U)[:, 1])
     np.testing.assert_allclose(ghia_v.get_ydata(), reference_table(GHIA_V)[:, 1])
     assert "Re = 100, dx = L/20" in ax_u.get_title(loc="left")
-    folder = tmp_path / "cavity"
-    folder.mkdir()
-    ds.to_netcdf(folder / "sim.nc")
-    drawn = _record_figures(monkeypatch)
-    assert plot.main([str(folder), "--out", str(tmp_path / "f")]) == 0
+    drawn = _plot_dataset(ds, tmp_path / "cavity", tmp_path / "f", monkeypatch)
     assert "centrelines.png" in drawn
     _assert_png(tmp_path / "f" / "centrelines.png")
     with plot.load(run_dir) as other:

@@ -174,7 +174,7 @@ class CavityFlow:
 def cavity_flow(ds: xr.Dataset) -> CavityFlow | None:
     """The lid-driven cavity of a run (geometry rectangular_tank with a moving lid, square, full, at
     one of Ghia et al.'s Reynolds numbers); None for any other run."""
-    from plugins.validations import GHIA_U, ghia_profile
+    from plugins.validations import GHIA_U, ghia_column
     from sphframe.registry import build
 
     cfg = stored_config(ds)
@@ -185,7 +185,7 @@ def cavity_flow(ds: xr.Dataset) -> CavityFlow | None:
     if abs(float(geom["height"]) - side) > 1e-9 * side or nu <= 0 or float(scene.get("fill_ratio", 0)) < 1.0:
         return None
     reynolds = abs(speed) * side / nu
-    if ghia_profile(GHIA_U, reynolds) is None or "kernel" not in cfg:
+    if ghia_column(GHIA_U, reynolds) is None or "kernel" not in cfg:
         return None
     return CavityFlow(side, speed, reynolds, build("kernel", cfg["kernel"]), float(ds.attrs["derived_h"]),
                       float(ds.attrs["derived_mass"]))
