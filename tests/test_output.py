@@ -252,7 +252,10 @@ def test_the_run_shows_its_progress(config, tmp_path) -> None:
     assert len(progress) >= 3 and all(progress), lines[:5]
     t = [float(m[1]) for m in progress]
     steps = [int(m[2]) for m in progress]
-    assert all(0 < a < b < 0.3 for a, b in zip(t, t[1:])) and all(a < b for a, b in zip(steps, steps[1:]))
+    # a line may fall on the last step, at t = t_end itself (measured with a line every step: the last one
+    # reads t = 0.3000 at step 2477 of 2477), so the last time may equal 0.3 and the done line's steps the
+    # last line's
+    assert all(0 < a < b <= 0.3 for a, b in zip(t, t[1:])) and all(a < b for a, b in zip(steps, steps[1:]))
     assert all(int(m[4]) > 0 and int(m[5]) >= 0 for m in progress)
     done = [line for line in lines if line.startswith("sphframe: done, ")]
-    assert len(done) == 1 and int(done[0].split()[2]) > steps[-1]
+    assert len(done) == 1 and int(done[0].split()[2]) >= steps[-1]
