@@ -27,6 +27,12 @@ from sphframe.stages import build_graph, repeated_at_half_step
 from sphframe.state import ParticleState, make_state
 
 
+def rate_text(steps_per_s: float) -> str:
+    """The progress line's step rate: whole steps per second from 10 up, two significant digits below,
+    so a slow interval (one step in over 2 s, as a first compile can make) never prints as 0."""
+    return f"{steps_per_s:.0f}" if steps_per_s >= 10 else f"{steps_per_s:.2g}"
+
+
 @dataclass
 class ProbeSet:
     names: list[str]
@@ -412,7 +418,7 @@ class Simulation:
                 left = (t_end - st.t) / max(st.t - log_t, 1e-12) * (now - last_log)
                 last_log, log_step, log_t = now, st.step, st.t
                 log(f"t = {st.t:.4f} / {t_end:g} s   step {st.step}   dt = {st.dt:.2e} s   "
-                    f"{rate:.0f} steps/s   about {left:.0f} s left")
+                    f"{rate_text(rate)} steps/s   about {left:.0f} s left")
         wall = time.perf_counter() - t_start
         if loop["last_out_step"] != st.step:
             output_stage()

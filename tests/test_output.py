@@ -246,7 +246,7 @@ def test_the_run_shows_its_progress(config, tmp_path) -> None:
     lines: list[str] = []
     runner.run(config("scene=still_tank", "run.t_end=0.3", "run.progress_every=0.01", "run.output=false"),
                str(tmp_path / "run"), log=lines.append)
-    form = re.compile(r"t = (\d+\.\d{4}) / 0.3 s   step (\d+)   dt = (\d\.\d\de-\d\d) s   (\d+) steps/s   "
+    form = re.compile(r"t = (\d+\.\d{4}) / 0.3 s   step (\d+)   dt = (\d\.\d\de-\d\d) s   ([0-9.e+-]+) steps/s   "
                       r"about (\d+) s left")
     progress = [form.fullmatch(line) for line in lines if line.startswith("t = ")]
     assert len(progress) >= 3 and all(progress), lines[:5]
@@ -256,6 +256,16 @@ def test_the_run_shows_its_progress(config, tmp_path) -> None:
     # reads t = 0.3000 at step 2477 of 2477), so the last time may equal 0.3 and the done line's steps the
     # last line's
     assert all(0 < a < b <= 0.3 for a, b in zip(t, t[1:])) and all(a < b for a, b in zip(steps, steps[1:]))
-    assert all(int(m[4]) > 0 and int(m[5]) >= 0 for m in progress)
+    assert all(float(m[4]) > 0 and int(m[5]) >= 0 for m in progress)
     done = [line for line in lines if line.startswith("sphframe: done, ")]
     assert len(done) == 1 and int(done[0].split()[2]) >= steps[-1]
+
+
+def test_a_slow_progress_interval_does_not_print_a_zero_rate() -> None:
+    """The progress line's rate is steps over the interval's seconds: one step in 3 s (a first compile in
+    a clean clone can make such an interval) is 0.33 steps/s, which the old whole-number format printed
+    as 0. Whole numbers from 10 steps/s up, two significant digits below."""
+    from sphframe.simulation import rate_text
+
+    assert rate_text(1 / 3) == "0.33" and rate_text(1 / 250) == "0.004" and rate_text(2.5) == "2.5"
+    assert rate_text(1234.6) == "1235" and rate_text(10.0) == "10"
