@@ -264,6 +264,64 @@ class SummationDensity(Correction):
                                every=int(self.p["every"]), after=reinitialise_density, fields={"rho_new": 0.0})]
 
 
+@njit(cache=True)
+def scale_to_mean(rho, rho_old, rho_new, kind, shift_old):
+    """rho_i <- s rho_i for the fluid, s = sum_f rho_new_f / sum_f rho_f (and rho_old alike).
+
+    Serial on purpose: two sums over N once every few steps, and a sum split over threads would make
+    the factor, and so the run's numbers, depend on the thread count."""
+    carried = 0.0
+    summed = 0.0
+    for i in range(rho.shape[0]):
+        if kind[i] == 0:
+            carried += rho[i]
+            summed += rho_new[i]
+    if carried <= 0.0:
+        return
+    s = summed / carried
+    for i in range(rho.shape[0]):
+        if kind[i] == 0:
+            rho[i] *= s
+            if shift_old:
+                rho_old[i] *= s
+
+
+def rescale_to_summation_mean(f: dict) -> None:
+    """The carried fluid density scaled so that its mean is the summation density's (scale_to_mean)."""
+    scale_to_mean(f["rho"], f.get("rho_old", f["rho_new"]), f["rho_new"], f["kind"], "rho_old" in f)
+
+
+@register
+class SummationMean(Correction):
+    """The carried density's mean held to the summation density's, every N steps:
+
+    rho_i <- rho_i * sum_f (sum_j m_j W_fj) / sum_f rho_f, the outer sums over the fluid particles f
+    (the summation density of Monaghan 1992, Annu. Rev. Astron. Astrophys. 30:543, eq. 2.7, as in
+    'summation'). One factor for the whole fluid: the local field stays the one the continuity equation
+    carries (and KGC, MLS filter), only its mean is reset from the positions.
+
+    Why (this project's construction, measured in docs/validation.md): particle shifting moves particles
+    without correcting their density, and in a closed box the mean density drifts up without bound
+    (the lid-driven cavity at L/40 with improved_shifting: 1.039, 1.057, 1.077, 1.090 rho0 at 5, 10, 20,
+    30 s). The summation density stops that drift, but as the density itself it let a particle through a
+    lid corner at L/80; this correction keeps the continuity equation's local response and takes only
+    the mean (1.005-1.009 rho0 over 30 s). Holding the fluid's volume sum m / rho at the lattice's
+    instead (a mean pressure of 0, no background pressure) let voids open within 10 s (error 0.14).
+    Only for flows whose supports are full: at a free surface the summation reads low, so a scene with
+    one refuses it.
+    """
+
+    name = "summation_mean"
+    params = (Param("every", int, 20, "rescale the density every N steps", low=1, high=10000),)
+    needs_full_supports = True  # refused with a free surface (sphframe.configure.check_full_supports)
+
+    def passes(self) -> list[CorrectionPass]:
+        return [CorrectionPass("summation_mean", [summation_term()], f"correction 'summation_mean': the "
+                               f"density's mean held to the summation density's every {self.p['every']} steps",
+                               schedule="every", every=int(self.p["every"]), after=rescale_to_summation_mean,
+                               fields={"rho_new": 0.0})]
+
+
 def mls_matrix_term(det_min: float) -> Term:
     """A_i = sum_j W_ij V_j [1, x_ij, y_ij]^T [1, x_ij, y_ij] (self included); beta_i = A_i^-1 (1, 0, 0)."""
     return Term(

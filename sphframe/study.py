@@ -2,8 +2,10 @@
 
 Sweeps the method variants (traditional, + shepard, + kgc, improved, each of the two ends also with
 the Wendland C2 kernel, improved with the plain continuity equation, and improved with particle
-shifting and the spray density floor, ``method=improved_shifting``) across three resolutions of
-every validation scene, runs each member into ``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member
+shifting and the spray density floor, ``method=improved_shifting``; density diffusion and the
+symplectic integrator with either end; and, in the scenes the water fills, improved_shifting with the
+density's mean held to the summation density's, ``method=improved_confined``) across three
+resolutions of every validation scene, runs each member into ``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member
 already complete is not run again, a member that fails is recorded and the study goes on), then
 collects the members' ``error_*`` and ``cost_*`` attributes into
 
@@ -45,7 +47,11 @@ VARIANTS: dict[str, list[str]] = {
     "improved/diffusion": ["method=improved", "correction=[kgc,mls,diffusion]"],
     "traditional/symplectic": ["method=traditional", "integrator=symplectic"],
     "improved/symplectic": ["method=improved", "integrator=symplectic"],
+    "improved/confined": ["method=improved_confined"],
 }
+# variants whose corrections need every support full (the summation density's mean): run only in the
+# scenes the water fills, recorded as "free surface" in the others
+CONFINED_ONLY = {"improved/confined"}
 
 
 @dataclass
@@ -59,6 +65,7 @@ class StudyScene:
     overrides: list[str] = field(default_factory=list)
     quick_overrides: list[str] = field(default_factory=list)
     in_quick: bool = False
+    confined: bool = False  # the water fills the box: no free surface (the CONFINED_ONLY variants run)
 
 
 SCENES: dict[str, StudyScene] = {
@@ -71,11 +78,16 @@ SCENES: dict[str, StudyScene] = {
                    ["scene.output_dt=0.1"]),
         StudyScene("standing_wave", "wave_damping", [0.005, 0.0033333, 0.0025], [],
                    ["run.t_end=0.7"]),
-        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5]),
-        StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5]),
-        StudyScene("cavity", "cavity", [0.05, 0.0333333, 0.025]),
+        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5], confined=True),
+        StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5], confined=True),
+        StudyScene("cavity", "cavity", [0.05, 0.0333333, 0.025], confined=True),
     )
 }
+
+
+def applies(scene: StudyScene, variant: str) -> bool:
+    """A CONFINED_ONLY variant runs only where the water fills the box; every other variant everywhere."""
+    return scene.confined or variant not in CONFINED_ONLY
 
 
 def slug(text: str) -> str:
@@ -121,6 +133,8 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
     t0 = time.perf_counter()
     for scene in chosen:
         for variant in variants:
+            if not applies(scene, variant):
+                continue
             for dx in (scene.quick_dx if quick else scene.dx):
                 folder = member_dir(out, scene.name, variant, dx)
                 path = os.path.join(folder, "sim.nc")
@@ -160,6 +174,9 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
         for c, h in enumerate(scene.quick_dx if quick else scene.dx):
             dx[a, c] = h
             for b, variant in enumerate(variants):
+                if not applies(scene, variant):
+                    status[a, b, c] = "free surface"
+                    continue
                 path = os.path.join(member_dir(out, scene.name, variant, h), "sim.nc")
                 if not os.path.exists(path):
                     continue
@@ -281,7 +298,11 @@ def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -
         ax.set_ylabel(f"error_{s.headline.values}")
         ax.set_title(str(scene))
         ax.grid(True, which="both", alpha=0.3)
-    axes.flat[0].legend(fontsize=7)
+    labelled: dict[str, Any] = {}  # every variant drawn in any panel, once (a confined-only one is not in the first)
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            labelled.setdefault(label, handle)
+    axes.flat[0].legend(list(labelled.values()), list(labelled.keys()), fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

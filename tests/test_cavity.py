@@ -4,13 +4,18 @@ plugins/data/ghia1982_table{1,2}_*.csv).
 
 The scene (``scene=cavity``): L = 1 m, the lid moving along itself at U = 1 m/s (``geometry.lid_speed``;
 its particles carry (U, 0) and stay where they are laid), nu = 0.01 m^2/s, no gravity, the symplectic
-integrator and ``method=improved_shifting``, to t = 10 L / U. The validation ``cavity_centrelines``
+integrator and ``method=improved_confined`` (improved_shifting with the density's mean held to the
+summation density's), to t = 10 L / U. The validation ``cavity_centrelines``
 interpolates the SPH velocity at Ghia et al.'s 15 + 15 interior points by first-order MLS, averages the
 frames of the last quarter of the run and takes the RMS of (SPH - Ghia) / U.
 
-Measured (session 39, dx = L/40): the flow is steady from t = 7 s (the single-frame error falls from
-0.094 at 1 s to 0.02-0.04 after 7 s, the particles' noise); averaged over 7.5-10 s, 0.021 (over
-11.25-15 s of a 15 s run, 0.023). At L/80 (to 12 s, 9-12 s averaged) 0.0114: first order. The other methods (dx = L/40, docs/validation.md): ``method=improved``
+Measured (session 40, dx = L/40): improved_confined 0.0181 averaged over 7.5-10 s (0.0159 over 22.5-30 s
+of a 30 s run), 0.0122 at L/80 (to 12 s, 9-12 s averaged); its mean density 1.005-1.009 rho0.
+``method=improved_shifting`` (session 39, the scene's method until session 40): the flow is steady from
+t = 7 s (the single-frame error falls from 0.094 at 1 s to 0.02-0.04 after 7 s, the particles' noise);
+averaged over 7.5-10 s, 0.021 (over 11.25-15 s of a 15 s run, 0.023), 0.0114 at L/80: first order;
+its mean density drifts up without bound (1.057 rho0 at 10 s, 1.090 at 30 s). The other methods
+(dx = L/40, docs/validation.md): ``method=improved``
 0.155 at 15 s (no shifting: the particles disorder and the profiles with them); ``method=traditional``
 stops at t = 0.25 s, a fluid particle through the lid's dynamic wall particles at the top right corner;
 traditional with shifting runs, but its dynamic walls push the water off the lid (a gap of 1 dx
@@ -96,42 +101,49 @@ def test_mls_interpolation_falls_back_where_the_particles_cannot_fix_a_plane() -
 def cavity(tmp_path_factory):
     from conftest import run_scene
 
-    return run_scene(tmp_path_factory.mktemp("cavity"), "scene=cavity", "method=improved_shifting")
+    return run_scene(tmp_path_factory.mktemp("cavity"), "scene=cavity", "method=improved_confined")
 
 
 def test_centre_line_velocities_follow_ghia(cavity) -> None:
-    """The scene's default (dx = L/40, improved_shifting, to 10 s, frames of 7.5-10 s averaged) against
-    Ghia et al.'s Re = 100 profiles. Measured (session 39): cavity 0.0206, cavity_u 0.0204, cavity_v
-    0.0208 of U; unsteady 0.0137 (the particles' noise); a 15 s run's last quarter gave 0.023, 0.021,
-    0.024 and 0.013. The bounds are 1.5x the larger."""
+    """The scene's default (dx = L/40, improved_confined, to 10 s, frames of 7.5-10 s averaged) against
+    Ghia et al.'s Re = 100 profiles. Measured (session 40): cavity 0.0181, cavity_u 0.0159, cavity_v
+    0.0200 of U; unsteady 0.0077 (the particles' noise); a 30 s run's last quarter gave 0.0159.
+    (improved_shifting, session 39: 0.0206, 0.0204, 0.0208, unsteady 0.0137.) The bounds are 1.5x the
+    larger of the measured."""
     sim, ds = cavity
     assert ds.attrs["error_metrics"].split() == ["cavity", "cavity_u", "cavity_v", "cavity_unsteady"]
-    assert ds.attrs["error_cavity"] < 0.035
-    assert ds.attrs["error_cavity_u"] < 0.035
-    assert ds.attrs["error_cavity_v"] < 0.035
-    assert ds.attrs["error_cavity_unsteady"] < 0.02
+    assert ds.attrs["error_cavity"] < 0.03
+    assert ds.attrs["error_cavity_u"] < 0.03
+    assert ds.attrs["error_cavity_v"] < 0.03
+    assert ds.attrs["error_cavity_unsteady"] < 0.012
     assert "Ghia" in ds.attrs["error_cavity_reference"] and "Re = 100" in ds.attrs["error_cavity_reference"]
 
 
-def test_shifting_drifts_the_closed_box_s_density_and_the_summation_density_does_not(tmp_path) -> None:
+def test_shifting_drifts_the_closed_box_s_density_and_the_summation_densities_do_not(tmp_path) -> None:
     """Particle shifting moves particles without correcting their density. In the closed box, with MLS
-    (the scene's improved_shifting), which filters the carried density but keeps its mean, the fluid's
-    mean density creeps up: measured 1.0128, 1.0183, 1.0216, 1.0241 rho0 at 0.5, 1, 1.5, 2 s (1.057 at
-    10 s). With the summation density in place of MLS (correction=[kgc,summation,shifting,spray]),
-    which reads the positions, it settles: measured 1.0051, 1.0054, 1.0054 rho0 at 1, 1.5, 2 s.
-    Asserted: the MLS run above 1.015 at 2 s; the summation run within 0.01 of rho0 at every frame and
-    within 0.001 over its last three. (The summation variant is not the scene's method: at L/80 it let a
-    particle through the wall line at the top-right corner within 1.3 s, docs/validation.md.)"""
+    (method=improved_shifting), which filters the carried density but keeps its mean, the fluid's mean
+    density creeps up: measured 1.0128, 1.0183, 1.0216, 1.0241 rho0 at 0.5, 1, 1.5, 2 s (1.057 at 10 s,
+    1.090 at 30 s). With the summation density in place of MLS (correction=[kgc,summation,shifting,spray]),
+    which reads the positions, it settles: measured 1.0051, 1.0054, 1.0054 rho0 at 1, 1.5, 2 s. With the
+    scene's method=improved_confined (MLS, and the mean alone reset to the summation density's) likewise:
+    1.0050, 1.0069, 1.0070, 1.0068 rho0 at 0.5-2 s. Asserted: the MLS run above 1.015 at 2 s; the other
+    two within 0.01 of rho0 at every frame and within 0.001 over their last three. (The summation
+    density itself is not the scene's method: at L/80 it let a particle through the wall line at the
+    top-right corner within 1.3 s, docs/validation.md.)"""
     from conftest import run_scene
 
-    short = ("scene=cavity", "method=improved_shifting", "run.t_end=2", "scene.output_dt=0.5")
-    _, mls = run_scene(tmp_path / "mls", *short)
-    _, summed = run_scene(tmp_path / "summation", *short, "correction=[kgc,summation,shifting,spray]")
+    short = ("scene=cavity", "run.t_end=2", "scene.output_dt=0.5")
+    _, mls = run_scene(tmp_path / "mls", *short, "method=improved_shifting")
+    _, summed = run_scene(tmp_path / "summation", *short, "method=improved_shifting",
+                          "correction=[kgc,summation,shifting,spray]")
+    _, confined = run_scene(tmp_path / "confined", *short, "method=improved_confined")
+    assert confined.attrs["config"].count("name: summation_mean") == 1
     fluid = mls.kind.values == 0
     assert mls.rho.values[-1, fluid].mean() / 1000.0 > 1.015
-    mean = summed.rho.values[:, fluid].mean(axis=1) / 1000.0
-    assert np.abs(mean - 1).max() < 0.01, mean
-    assert np.ptp(mean[-3:]) < 0.001, mean
+    for ds in (summed, confined):
+        mean = ds.rho.values[:, fluid].mean(axis=1) / 1000.0
+        assert np.abs(mean - 1).max() < 0.01, mean
+        assert np.ptp(mean[-3:]) < 0.001, mean
 
 
 def test_primary_vortex_strength(cavity) -> None:
@@ -178,11 +190,24 @@ def test_a_lid_moving_towards_minus_x_is_judged_against_ghia_mirrored(cavity, co
     mirrored["u"] = -ds.u
     path = str(tmp_path / "mirrored.nc")
     mirrored.to_netcdf(path)
-    backwards = Simulation.build(config("scene=cavity", "method=improved_shifting", "geometry.lid_speed=-1"))
+    backwards = Simulation.build(config("scene=cavity", "method=improved_confined", "geometry.lid_speed=-1"))
     assert [v.name for v in backwards.validations] == ["cavity_centrelines"]
     metrics = {m.name: m.value for m in evaluate_all(backwards.validations, path, backwards)}
     for name in ("cavity", "cavity_u", "cavity_v", "cavity_unsteady"):
         assert metrics[name] == pytest.approx(ds.attrs[f"error_{name}"], rel=1e-4, abs=1e-6), name
+
+
+def test_the_scene_chooses_its_method_and_the_command_line_wins() -> None:
+    """``sphframe scene=cavity`` runs method=improved_confined (configs/scene/cavity.yaml, ``override
+    /method``; the method group is listed before the scene in configs/config.yaml), with its corrections;
+    ``method=...`` on the command line still wins, corrections included."""
+    from sphframe.cli import compose_config
+
+    chosen = compose_config(["scene=cavity"])
+    assert chosen["method"]["name"] == "improved_confined" and chosen["boundary"]["name"] == "cdsbt"
+    assert list(chosen["correction"]) == ["kgc", "mls", "summation_mean", "shifting", "spray"]
+    overridden = compose_config(["scene=cavity", "method=traditional"])
+    assert overridden["method"]["name"] == "traditional" and not overridden.get("correction")
 
 
 def test_a_lid_needs_a_closed_tank(config) -> None:
@@ -222,7 +247,7 @@ def test_ghia_re400_is_picked_when_the_run_is_at_re400(config) -> None:
 
 
 @pytest.mark.slow
-def test_centre_line_error_converges_at_first_order(tmp_path_factory) -> None:
+def test_centre_line_error_converges_at_first_order_with_improved_shifting(tmp_path_factory) -> None:
     """dx = L/80 to 12 s (frames of 9-12 s averaged) against the default-suite's L/40. Measured (session
     39): 0.0114 against 0.023, order 1.0. Asserted: below 0.016, and at most 0.65 of the L/40 bound
     run's error, order >= 0.6. Session 39: 239 s for both runs on two threads (-n 0)."""
@@ -236,15 +261,36 @@ def test_centre_line_error_converges_at_first_order(tmp_path_factory) -> None:
 
 
 @pytest.mark.slow
-def test_re400_at_l80_follows_ghia(tmp_path_factory) -> None:
-    """Re = 400 (nu = U L / 400) at dx = L/80 to 30 s, frames of 22.5-30 s averaged, against Ghia et
-    al.'s Re = 400 columns. Measured (session 39, one thread, 17.5 min): cavity 0.0335 (u 0.0236, v
-    0.0411), unsteady 0.0169; at L/40 the same run gives 0.128 (the thinner boundary layers need the finer
-    dx). Asserted: below 0.05, and the v line below 0.06."""
+def test_improved_confined_at_l80_follows_ghia_with_its_density_held(tmp_path_factory) -> None:
+    """The scene's method (improved_confined) at dx = L/80 to 12 s, frames of 9-12 s averaged, against
+    Ghia et al.'s Re = 100 profiles, the run where the summation density itself lost a particle through
+    the top-right lid corner at t = 1.24 s. Measured (session 40, two threads, about 2 min): cavity
+    0.0130 (u 0.0093, v 0.0159), unsteady 0.0035, the mean density 1.0051-1.0067 rho0 from 1 s to 12 s;
+    improved_shifting's run in the test above, the same way: 0.0115, its mean density 1.052 rho0 at
+    12 s. Asserted: below 0.016, and the fluid's mean density within 0.01 of rho0 in every frame."""
     from conftest import run_scene
 
-    _, ds = run_scene(tmp_path_factory.mktemp("cavity_re400"), "scene=cavity", "method=improved_shifting",
-                      "fluid.nu=0.0025", "run.dx=0.0125", "run.t_end=30", "scene.output_dt=1")
+    _, ds = run_scene(tmp_path_factory.mktemp("cavity_80_confined"), "scene=cavity", "method=improved_confined",
+                      "run.dx=0.0125", "run.t_end=12", "scene.output_dt=1")
+    assert ds.attrs["error_cavity"] < 0.016
+    fluid = ds.kind.values == 0
+    mean = ds.rho.values[:, fluid].mean(axis=1) / 1000.0
+    assert np.abs(mean - 1).max() < 0.01, mean
+
+
+@pytest.mark.slow
+def test_re400_at_l80_follows_ghia(tmp_path_factory) -> None:
+    """Re = 400 (nu = U L / 400) at dx = L/80 to 30 s, frames of 22.5-30 s averaged, against Ghia et
+    al.'s Re = 400 columns, with the scene's method (improved_confined). Measured (session 40, two
+    threads with other work beside it, 17 min): cavity 0.0344 (u 0.0228, v 0.0430), unsteady 0.0055, the
+    mean density 1.005 rho0 from 5 s to 30 s. improved_shifting (session 39, one thread): 0.0335 (u
+    0.0236, v 0.0411), unsteady 0.0169, 1.058 rho0 at 30 s; at L/40 it gives 0.128 (the thinner boundary
+    layers need the finer dx). Asserted: below 0.05, and the v line below 0.06."""
+    from conftest import run_scene
+
+    _, ds = run_scene(tmp_path_factory.mktemp("cavity_re400"), "scene=cavity", "method=improved_confined",
+                      "fluid.nu=0.0025", "run.dx=0.0125",
+                      "run.t_end=30", "scene.output_dt=1")
     assert "Re = 400" in ds.attrs["error_cavity_reference"]
     assert ds.attrs["error_cavity"] < 0.05
     assert ds.attrs["error_cavity_v"] < 0.06

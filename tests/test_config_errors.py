@@ -118,8 +118,8 @@ GROUP_TYPOS = [
     (["correction=[kgc,mlss]"], r"correction = 'mlss' is not a correction config; .*closest match: 'mls'"),
     (["-m", "kernel=cubic_spline,wendland"], r"kernel = 'wendland' .*closest match: 'wendland_c2'"),  # a sweep
     (["correction=[kgc,mls,kgc]"], r"correction = \[kgc,mls,kgc\] lists 'kgc' twice; allowed: each correction once"),
-    (["method=improvd"], r"method = 'improvd' is not a method config; allowed: improved, improved_shifting, "
-                         r"traditional \(configs/method/\); closest match: 'improved'"),
+    (["method=improvd"], r"method = 'improvd' is not a method config; allowed: improved, improved_confined, "
+                         r"improved_shifting, traditional \(configs/method/\); closest match: 'improved'"),
 ]
 
 

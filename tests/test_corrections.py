@@ -189,6 +189,27 @@ def test_summation_density_is_rho0_on_the_lattice_and_ignores_the_carried_densit
     assert np.abs(f["rho"][fluid] / sim.derived.rho0 - 0.999947).max() < 1e-5
 
 
+def test_summation_mean_resets_the_mean_and_keeps_the_carried_field(config) -> None:
+    """correction 'summation_mean' scales the carried density by one factor, sum_f (sum_j m_j W_fj) /
+    sum_f rho_f: on the cavity's start lattice, whose summation density is 0.999947 rho0 everywhere
+    (the test above), a carried field 6 % high with a 1 % bump along y comes back with the lattice's
+    mean and the bump's shape: every ratio rho_i / rho_j as carried, to rounding. The wall particles'
+    densities are not touched (cdsbt sets them from the fluid)."""
+    sim = Simulation.build(config("scene=cavity", "method=improved_confined"))
+    f = sim.state.fields
+    sim.graph.get("neighbour_search").run()  # sorts the particles: the masks below come after it
+    fluid = f["kind"] == 0
+    rho0 = sim.derived.rho0
+    carried = rho0 * 1.06 * (1 + 0.01 * f["y"][fluid])
+    f["rho"][fluid] = carried
+    walls = f["rho"][~fluid].copy()
+    sim.graph.get("summation_mean").run()
+    got = f["rho"][fluid]
+    assert got.mean() / rho0 == pytest.approx(0.999947, abs=1e-6)
+    assert np.abs(got / got.mean() - carried / carried.mean()).max() < 1e-12
+    assert np.array_equal(f["rho"][~fluid], walls)
+
+
 def test_summation_density_is_refused_with_a_free_surface(config) -> None:
     """At a free surface the summation misses the neighbours above and reads low, so a scene with one
     stops before any compute, naming what makes the surface and what is allowed."""
@@ -202,3 +223,5 @@ def test_summation_density_is_refused_with_a_free_surface(config) -> None:
     with pytest.raises(ConfigError, match="scene.column_width = 1"):
         Simulation.build(config("scene=dam_break", "correction=[summation]", "scene.fill_ratio=1.0"))
     Simulation.build(config("scene=couette", "correction=[summation]"))  # a full periodic channel is fine
+    with pytest.raises(ConfigError, match="correction 'summation_mean' with scene.fill_ratio = 0.5"):
+        Simulation.build(config("scene=still_tank", "method=improved_confined"))

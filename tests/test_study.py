@@ -19,11 +19,17 @@ def quick(tmp_path_factory):
 
 
 def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
+    """Every variant that applies runs to a finite error; the confined-only ones (the summation density's
+    mean needs full supports) are not run in the quick scenes, which have a free surface, and say so."""
     out, ds = quick
     assert list(ds.variant.values) == list(study.VARIANTS)
-    assert (ds.status.values == "complete").all()
-    assert np.isfinite(ds.error.values).all()
-    assert (ds.wall_seconds.values > 0).all() and (ds.particle_steps_per_s.values > 0).all()
+    confined = [v in study.CONFINED_ONLY for v in ds.variant.values]
+    assert any(confined) and not any(study.SCENES[str(s)].confined for s in ds.scene.values)
+    free = ds.sel(variant=[v for v, c in zip(ds.variant.values, confined) if not c])
+    assert (free.status.values == "complete").all()
+    assert np.isfinite(free.error.values).all()
+    assert (free.wall_seconds.values > 0).all() and (free.particle_steps_per_s.values > 0).all()
+    assert (ds.sel(variant=sorted(study.CONFINED_ONLY)).status.values == "free surface").all()
     stored = xr.open_dataset(out / "study.nc")
     np.testing.assert_array_equal(stored.error.values, ds.error.values)
     table = (out / "study.md").read_text()
@@ -34,13 +40,14 @@ def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
 
 def test_quick_errors_are_within_the_references_tolerances(quick) -> None:
     """The errors themselves, against the references the scenes' own tests use: the surge front's mean
-    error of every variant below the 20 % that tests/test_dam_break.py allows its largest error (Martin &
+    error of every variant that runs with a free surface below the 20 % that tests/test_dam_break.py allows its largest error (Martin &
     Moyce 1952; measured 2.9-6.7 % at these coarse dx), and the improved method's hydrostatic RMS
     (p = rho0 g (d - y)) below 1 % of rho0 g d (measured 0.18 % and 0.25 % at the quick 25 and 20 mm,
     traditional SPH 1.3 % and 2.0 %, session 28; until then 20 and 12.5 mm, 0.25 % at both; tests/test_still_tank.py
     asserts 0.4 % at 10 mm)."""
     _, ds = quick
-    assert (ds.error.sel(scene="dam_break").values < 0.20).all()
+    free_surface_variants = [v for v in ds.variant.values if v not in study.CONFINED_ONLY]  # the others do not run
+    assert (ds.error.sel(scene="dam_break", variant=free_surface_variants).values < 0.20).all()
     assert (ds.error.sel(scene="still_tank", variant="improved").values < 0.01).all()
 
 

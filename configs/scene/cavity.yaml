@@ -10,15 +10,17 @@ defaults:
   - override /excitation: none
   - override /viscosity: laminar
   - override /integrator: symplectic
-  - override /method: improved_shifting
+  - override /method: improved_confined
 
 # The symplectic integrator: the Verlet leapfrog's spurious mode grows under a term that diffuses
 # (scene/poiseuille.yaml), and here the time step is the acoustic one, too long for forward Euler
 # every step.
-# method=improved_shifting: at L/40 it follows Ghia et al. to 0.021 U (RMS); method=improved runs to
-# 0.155 (its particles disorder), method=traditional loses a particle through the lid at the top
-# right corner within 0.25 s (measured, session 39; docs/validation.md). method=... on the command
-# line still wins over this choice.
+# method=improved_confined (improved_shifting with the density's mean held to the summation
+# density's): at L/40 it follows Ghia et al. to 0.018 U (RMS) and holds the mean density at 1.008
+# rho0; improved_shifting follows to 0.021 while its mean density drifts to 1.057 rho0 at 10 s (1.090
+# at 30 s); method=improved runs to 0.155 (its particles disorder), method=traditional loses a
+# particle through the lid at the top right corner within 0.25 s (measured, sessions 39-40;
+# docs/validation.md). method=... on the command line still wins over this choice.
 # The lid's particles include the corner blocks above the side walls: with those at rest, the
 # velocity jumps at the corners and the run stopped there within 4.4 s.
 
