@@ -228,14 +228,14 @@ class ShepardDensity(Correction):
                                fields={"rho_new": 0.0})]
 
 
-def summation_term() -> Term:
+def summation_term(reason: str = "summation selected") -> Term:
     """rho_i = sum_j m_j W_ij, the particle itself included, over every neighbour the pass sees (like
     every SPH sum, the generated pass leaves out cdsbt's repulsive particles on the wall line, which do
     not continue the lattice: sphframe/codegen.py)."""
     return Term(
         name="summation_density",
         doc=summation_term.__doc__ or "",
-        reason="summation selected",
+        reason=reason,
         needs_w=True,
         init="sd_rho = m[i] * kernel_w(0.0, hinv, sigma)",
         pair="sd_rho += m_j * w",
@@ -316,8 +316,9 @@ class SummationMean(Correction):
     needs_full_supports = True  # refused with a free surface (sphframe.configure.check_full_supports)
 
     def passes(self) -> list[CorrectionPass]:
-        return [CorrectionPass("summation_mean", [summation_term()], f"correction 'summation_mean': the "
-                               f"density's mean held to the summation density's every {self.p['every']} steps",
+        return [CorrectionPass("summation_mean", [summation_term("summation_mean selected")],
+                               f"correction 'summation_mean': the density's mean held to the summation density's "
+                               f"every {self.p['every']} steps",
                                schedule="every", every=int(self.p["every"]), after=rescale_to_summation_mean,
                                fields={"rho_new": 0.0})]
 

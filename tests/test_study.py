@@ -40,8 +40,8 @@ def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
 
 def test_quick_errors_are_within_the_references_tolerances(quick) -> None:
     """The errors themselves, against the references the scenes' own tests use: the surge front's mean
-    error of every variant that runs with a free surface below the 20 % that tests/test_dam_break.py allows its largest error (Martin &
-    Moyce 1952; measured 2.9-6.7 % at these coarse dx), and the improved method's hydrostatic RMS
+    error of every variant that runs with a free surface below the 20 % that tests/test_dam_break.py
+    allows its largest error (Martin & Moyce 1952; measured 2.9-6.7 % at these coarse dx), and the improved method's hydrostatic RMS
     (p = rho0 g (d - y)) below 1 % of rho0 g d (measured 0.18 % and 0.25 % at the quick 25 and 20 mm,
     traditional SPH 1.3 % and 2.0 %, session 28; until then 20 and 12.5 mm, 0.25 % at both; tests/test_still_tank.py
     asserts 0.4 % at 10 mm)."""
