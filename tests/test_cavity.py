@@ -294,3 +294,19 @@ def test_re400_at_l80_follows_ghia(tmp_path_factory) -> None:
     assert "Re = 400" in ds.attrs["error_cavity_reference"]
     assert ds.attrs["error_cavity"] < 0.05
     assert ds.attrs["error_cavity_v"] < 0.06
+
+
+@pytest.mark.slow
+def test_re1000_at_l80_follows_ghia(tmp_path_factory) -> None:
+    """Re = 1000 (nu = U L / 1000) at dx = L/80 to 30 s, frames of 23-30 s averaged, against Ghia et
+    al.'s Re = 1000 columns, with the scene's method (improved_confined). Measured (session 40, two
+    threads, 9.2 min): cavity 0.0434 (u 0.0370, v 0.0490), unsteady 0.0098, the mean density 1.004-1.006
+    rho0; improved_shifting the same way (session 39): 0.091, unsteady 0.019, its mean density 1.053 rho0
+    at 30 s. Asserted: below 0.065 and the v line below 0.075 (1.5x)."""
+    from conftest import run_scene
+
+    _, ds = run_scene(tmp_path_factory.mktemp("cavity_re1000"), "scene=cavity", "method=improved_confined",
+                      "fluid.nu=0.001", "run.dx=0.0125", "run.t_end=30", "scene.output_dt=1")
+    assert "Re = 1000" in ds.attrs["error_cavity_reference"]
+    assert ds.attrs["error_cavity"] < 0.065
+    assert ds.attrs["error_cavity_v"] < 0.075
