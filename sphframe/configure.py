@@ -153,13 +153,13 @@ def check_periodic(sim: "Simulation", dx: float, support: float) -> None:
                               f"in x; allowed: scene.{block} = []")
 
 
-def free_surface(sim: "Simulation", geom: registry.Plugin) -> str:
-    """Why the scene's water has a free surface ('' when it fills a closed tank)."""
-    scene = sim.scene
+def free_surface(scene: dict[str, Any], geometry: dict[str, Any]) -> str:
+    """Why the water of a config's ``scene`` and ``geometry`` blocks has a free surface ('' when it
+    fills a closed tank). Reads the config alone, so the accuracy study asks it without a build."""
     reasons = [(f"scene.fill_ratio = {scene['fill_ratio']}", scene["fill_ratio"] < 1.0),
                (f"scene.column_width = {scene['column_width']}", scene["column_width"] > 0),
                (f"scene.initial_wave_amplitude = {scene['initial_wave_amplitude']}", scene["initial_wave_amplitude"] > 0),
-               ("geometry.open_top = true", bool(geom.p.get("open_top", False)))]
+               ("geometry.open_top = true", bool(geometry.get("open_top", False)))]
     return " and ".join(text for text, holds in reasons if holds)
 
 
@@ -167,7 +167,7 @@ def check_full_supports(sim: "Simulation", geom: registry.Plugin) -> None:
     """A correction that needs every support full (the summation density) is refused with a free surface."""
     for name, corr in sim.corrections.items():
         if getattr(corr, "needs_full_supports", False):
-            surface = free_surface(sim, geom)
+            surface = free_surface(sim.scene, geom.p)
             if surface:
                 raise ConfigError(f"correction {name!r} with {surface}: the water has a free surface, where the "
                                   f"summation density reads low; allowed: {name!r} in a tank the water fills "

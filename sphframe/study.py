@@ -22,6 +22,7 @@ reduced set of scenes and two coarse resolutions, for the tests.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import sys
@@ -49,9 +50,6 @@ VARIANTS: dict[str, list[str]] = {
     "improved/symplectic": ["method=improved", "integrator=symplectic"],
     "improved/confined": ["method=improved_confined"],
 }
-# variants whose corrections need every support full (the summation density's mean): run only in the
-# scenes the water fills, recorded as "free surface" in the others
-CONFINED_ONLY = {"improved/confined"}
 
 
 @dataclass
@@ -65,7 +63,6 @@ class StudyScene:
     overrides: list[str] = field(default_factory=list)
     quick_overrides: list[str] = field(default_factory=list)
     in_quick: bool = False
-    confined: bool = False  # the water fills the box: no free surface (the CONFINED_ONLY variants run)
 
 
 SCENES: dict[str, StudyScene] = {
@@ -78,16 +75,41 @@ SCENES: dict[str, StudyScene] = {
                    ["scene.output_dt=0.1"]),
         StudyScene("standing_wave", "wave_damping", [0.005, 0.0033333, 0.0025], [],
                    ["run.t_end=0.7"]),
-        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5], confined=True),
-        StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5], confined=True),
-        StudyScene("cavity", "cavity", [0.05, 0.0333333, 0.025], confined=True),
+        StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5]),
+        StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5]),
+        StudyScene("cavity", "cavity", [0.05, 0.0333333, 0.025]),
     )
 }
 
 
+@functools.cache
+def needs_full_supports(variant: str) -> bool:
+    """The variant selects a correction that a free surface refuses (the summation density's mean:
+    ``Plugin.needs_full_supports``), read from its composed config."""
+    from sphframe import registry
+    from sphframe.cli import compose_config
+
+    corrections = compose_config(VARIANTS[variant]).get("correction") or {}
+    return any(getattr(registry.get("correction", c["name"]), "needs_full_supports", False)
+               for c in corrections.values())
+
+
+@functools.cache
+def has_free_surface(scene: str) -> bool:
+    """The scene's water has a free surface, by the rule the build refuses such corrections with
+    (``sphframe.configure.free_surface``), read from its composed config."""
+    from sphframe.cli import compose_config
+    from sphframe.configure import free_surface
+    from sphframe.schema import SCENE_PARAMS, check_block
+
+    cfg = compose_config([f"scene={SCENES[scene].name}", *SCENES[scene].overrides])
+    return bool(free_surface(check_block(cfg["scene"], SCENE_PARAMS, "scene"), cfg["geometry"]))
+
+
 def applies(scene: StudyScene, variant: str) -> bool:
-    """A CONFINED_ONLY variant runs only where the water fills the box; every other variant everywhere."""
-    return scene.confined or variant not in CONFINED_ONLY
+    """A variant that needs full supports runs only where the water fills the box; every other one
+    everywhere (a member it does not apply to is recorded as "free surface")."""
+    return not (needs_full_supports(variant) and has_free_surface(scene.name))
 
 
 def slug(text: str) -> str:

@@ -23,13 +23,14 @@ def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
     mean needs full supports) are not run in the quick scenes, which have a free surface, and say so."""
     out, ds = quick
     assert list(ds.variant.values) == list(study.VARIANTS)
-    confined = [v in study.CONFINED_ONLY for v in ds.variant.values]
-    assert any(confined) and not any(study.SCENES[str(s)].confined for s in ds.scene.values)
+    confined = [study.needs_full_supports(str(v)) for v in ds.variant.values]
+    assert any(confined) and all(study.has_free_surface(str(s)) for s in ds.scene.values)
     free = ds.sel(variant=[v for v, c in zip(ds.variant.values, confined) if not c])
     assert (free.status.values == "complete").all()
     assert np.isfinite(free.error.values).all()
     assert (free.wall_seconds.values > 0).all() and (free.particle_steps_per_s.values > 0).all()
-    assert (ds.sel(variant=sorted(study.CONFINED_ONLY)).status.values == "free surface").all()
+    assert (ds.sel(variant=[v for v, c in zip(ds.variant.values, confined) if c]).status.values
+            == "free surface").all()
     stored = xr.open_dataset(out / "study.nc")
     np.testing.assert_array_equal(stored.error.values, ds.error.values)
     table = (out / "study.md").read_text()
@@ -46,7 +47,7 @@ def test_quick_errors_are_within_the_references_tolerances(quick) -> None:
     traditional SPH 1.3 % and 2.0 %, session 28; until then 20 and 12.5 mm, 0.25 % at both; tests/test_still_tank.py
     asserts 0.4 % at 10 mm)."""
     _, ds = quick
-    free_surface_variants = [v for v in ds.variant.values if v not in study.CONFINED_ONLY]  # the others do not run
+    free_surface_variants = [v for v in ds.variant.values if not study.needs_full_supports(str(v))]  # others: not run
     assert (ds.error.sel(scene="dam_break", variant=free_surface_variants).values < 0.20).all()
     assert (ds.error.sel(scene="still_tank", variant="improved").values < 0.01).all()
 
@@ -56,6 +57,18 @@ def test_improved_hydrostatic_error_is_below_traditional(quick) -> None:
     _, ds = quick
     err = ds.error.sel(scene="still_tank")
     assert (err.sel(variant="improved").values < err.sel(variant="traditional").values).all()
+
+
+def test_which_variants_need_a_box_the_water_fills_comes_from_the_configs() -> None:
+    """The study reads from the composed configs, by the build's own rule (sphframe.configure.free_surface
+    and the corrections' needs_full_supports), which members it runs: only method=improved_confined
+    selects a correction a free surface refuses (summation_mean), and only the channels and the cavity
+    are full (fill ratio 1, no column, no wave, a closed top or walls on both sides)."""
+    assert [v for v in study.VARIANTS if study.needs_full_supports(v)] == ["improved/confined"]
+    assert [s for s in study.SCENES if not study.has_free_surface(s)] == ["poiseuille", "couette", "cavity"]
+    assert not study.applies(study.SCENES["dam_break"], "improved/confined")
+    assert study.applies(study.SCENES["cavity"], "improved/confined") and study.applies(study.SCENES["dam_break"],
+                                                                                         "improved")
 
 
 def test_order_is_the_log_log_slope() -> None:
