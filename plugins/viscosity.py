@@ -365,6 +365,7 @@ class Viscosity(Plugin):
         """Effective kinematic viscosity, for the viscous time-step limit."""
         return 0.0
 
+    carries_nu = False  # the term is the fluid's physical viscosity, fluid.nu (the study's viscous-form variants need one)
     walls_in_viscous_sum = True  # the run sets it from its boundary (Boundary.no_slip_kind) before taking the terms
     needs_wall_normals = False  # the run then stores every wall particle's normal (nx_ref, ny_ref)
 
@@ -404,6 +405,7 @@ class LaminarViscosity(Viscosity):
     """Laminar (physical) viscosity of eq. (2) only, with the fluid's nu; no-slip walls unless ``free_slip``."""
 
     name = "laminar"
+    carries_nu = True
     params = (FREE_SLIP, WALL_VELOCITY)
 
     def terms(self, rho0: float, nu: float, c0: float, h: float) -> list[Term]:
@@ -418,6 +420,7 @@ class LaminarArtificialViscosity(Viscosity):
     """Laminar viscosity of eq. (2) plus Monaghan artificial viscosity."""
 
     name = "laminar_artificial"
+    carries_nu = True
     params = (ALPHA, FREE_SLIP, WALL_VELOCITY)
 
     def terms(self, rho0: float, nu: float, c0: float, h: float) -> list[Term]:
@@ -449,6 +452,7 @@ class StressViscosity(Viscosity):
     gives Wu et al.'s viscous standing wave, which the Laplacian form does not (docs/validation.md)."""
 
     name = "stress"
+    carries_nu = True
     params = (
         Param("free_slip", bool, False, "walls without shear stress: wall particles carry the mirror image of the "
               "fluid's velocity (false: the no-slip image 2 v_wall - the fluid's average, Adami et al. 2012)"),

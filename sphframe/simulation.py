@@ -19,7 +19,7 @@ from sphframe import registry
 from sphframe.codegen import NeighbourPass, Term
 from sphframe.configure import configure
 from sphframe.graph import Graph, Stage
-from sphframe.lattice import fluid_lattice
+from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, fluid_lattice, near_miss_points
 from sphframe.neighbours import CellGrid
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient
 from sphframe.registry import ConfigError
@@ -115,6 +115,8 @@ class Simulation:
         solids = [pl.rect for pl in self.plates]
         wave = self.initial_elevation if self.scene["initial_wave_amplitude"] > 0 else None
         fluid = fluid_lattice(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids, surface=wave)
+        check_lattice_fits(poly, d.dx, near_miss_points(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids,
+                                                        surface=wave))
         periodic = {"period_x": self.period_x} if self.period_x > 0 else {}
         try:
             wall_xy, wall_kind, wall_n = self.plugins["boundary"].wall_particles(poly, d.dx, geom.open_edges(),
@@ -434,3 +436,25 @@ class Simulation:
             "stage_seconds": g.timings(),
         }
         return self.cost
+
+
+def check_lattice_fits(poly: np.ndarray, dx: float, near_misses: np.ndarray) -> None:
+    """Refuse a dx whose last digits decide whether a whole line of the water's lattice is laid
+    (``sphframe.lattice.near_miss_points``: ``NEAR_MISS_LINE`` points or more dropped within
+    ``NEAR_MISS_BAND`` dx of the dx/2 gap to a wall), naming the dx that fits the tank's box exactly."""
+    if len(near_misses) < NEAR_MISS_LINE:
+        return
+    extent = poly.max(axis=0) - poly.min(axis=0)
+    fits: dict[float, str] = {}  # the dx that fits a side of the box, once per value
+    for side in map(float, extent):
+        n = round(side / dx)
+        if n > 0 and abs(side / dx - n) < 2 * NEAR_MISS_BAND:
+            fits.setdefault(side / n, f"{side!r} / {n} = {side / n!r}")
+    x, y = near_misses[0]
+    raise ConfigError(
+        f"run.dx = {dx}: {len(near_misses)} points of the water's lattice, the first at ({x:.6g}, {y:.6g}) m, lie "
+        f"less than {NEAR_MISS_BAND:.0%} of dx closer than dx/2 to a wall, so dx's last digits drop them, a whole "
+        f"line, and the water would start 1.5 dx from that wall; allowed: a dx that fits the tank to full "
+        f"precision" + (f" (run.dx = {' or '.join(fits.values())})" if fits else "") + f", or one more than "
+        f"{NEAR_MISS_BAND:.0%} of dx off it")
+

@@ -4,7 +4,10 @@ Sweeps the method variants (traditional, + shepard, + kgc, improved, each of the
 the Wendland C2 kernel, improved with the plain continuity equation, and improved with particle
 shifting and the spray density floor, ``method=improved_shifting``; density diffusion and the
 symplectic integrator with either end; and, in the scenes the water fills, improved_shifting with the
-density's mean held to the summation density's, ``method=improved_confined``) across three
+density's mean held to the summation density's, ``method=improved_confined``; improved with the
+cdsbt wall's normal repulsive profile; and, in the scenes with a physical viscosity, the laminar term
+in stress-divergence form, ``viscosity=stress``, with either method at the scene's kernel width and at
+h = 2 dx, with its partners, the Laplacian form at h = 2 dx) across three
 resolutions of every validation scene, runs each member into ``OUT/<scene>/<variant>/dx_<dx>/sim.nc`` (a member
 already complete is not run again, a member that fails is recorded and the study goes on), then
 collects the members' ``error_*`` and ``cost_*`` attributes into
@@ -49,7 +52,21 @@ VARIANTS: dict[str, list[str]] = {
     "traditional/symplectic": ["method=traditional", "integrator=symplectic"],
     "improved/symplectic": ["method=improved", "integrator=symplectic"],
     "improved/confined": ["method=improved_confined"],
+    "traditional/wide": ["method=traditional", "kernel.h_factor=2"],
+    "traditional/stress": ["method=traditional", "viscosity=stress"],
+    "traditional/wide_stress": ["method=traditional", "viscosity=stress", "kernel.h_factor=2"],
+    "improved/normal_wall": ["method=improved", "boundary.profile=normal"],
+    "improved/stress": ["method=improved", "viscosity=stress", "boundary.profile=normal"],
+    "improved/wide": ["method=improved", "kernel.h_factor=2", "boundary.profile=normal"],
+    "improved/wide_stress": ["method=improved", "viscosity=stress", "kernel.h_factor=2", "boundary.profile=normal"],
 }
+
+# The kernel-width partners of the stress form: the same wide kernel with the scene's own (Laplacian)
+# viscous term, so that the table tells the form from the width. They run where the stress form does.
+# The improved stress variants take the cdsbt wall's normal repulsive profile, which does not drag a
+# wave that slides along the wall as the paper's radial one does (docs/validation.md, the walls' drag on
+# the wave); improved/normal_wall is that wall alone, in every scene.
+VISCOUS_FORM_PARTNERS = ("traditional/wide", "improved/wide")
 
 
 @dataclass
@@ -73,7 +90,7 @@ SCENES: dict[str, StudyScene] = {
                    ["run.t_end=0.59", "scene.output_dt=0.01", "scene.probes=[]"], ["run.t_end=0.45"], in_quick=True),
         StudyScene("dam_break_buchner", "wall_pressure", [0.03, 0.02, 0.015], [],
                    ["scene.output_dt=0.1"]),
-        StudyScene("standing_wave", "wave_damping", [0.005, 0.0033333, 0.0025], [],
+        StudyScene("standing_wave", "wave_damping", [0.005, 0.0025, 0.1 / 60], [],
                    ["run.t_end=0.7"]),
         StudyScene("poiseuille", "poiseuille", [1e-4, 5e-5, 2.5e-5]),
         StudyScene("couette", "couette", [1e-4, 5e-5, 2.5e-5]),
@@ -106,10 +123,42 @@ def has_free_surface(scene: str) -> bool:
     return bool(free_surface(check_block(cfg["scene"], SCENE_PARAMS, "scene"), cfg["geometry"]))
 
 
+@functools.cache
+def replaces_physical_viscosity(variant: str) -> bool:
+    """The variant selects another form of the fluid's physical viscosity (a viscosity plugin that
+    ``carries_nu``, the stress form), or is such a variant's partner (``VISCOUS_FORM_PARTNERS``)."""
+    from sphframe import registry
+
+    chosen = [o.split("=", 1)[1] for o in VARIANTS[variant] if o.startswith("viscosity=")]
+    return variant in VISCOUS_FORM_PARTNERS or any(registry.get("viscosity", name).carries_nu for name in chosen)
+
+
+@functools.cache
+def has_physical_viscosity(scene: str) -> bool:
+    """The scene's own viscous term is the fluid's physical viscosity (a plugin that ``carries_nu``, with
+    fluid.nu > 0), read from its composed config. Elsewhere (water with Monaghan's artificial viscosity
+    only) the stress form would replace the artificial viscosity the scene needs."""
+    from sphframe import registry
+    from sphframe.cli import compose_config
+
+    cfg = compose_config([f"scene={SCENES[scene].name}", *SCENES[scene].overrides])
+    return bool(registry.get("viscosity", cfg["viscosity"]["name"]).carries_nu and float(cfg["fluid"]["nu"]) > 0)
+
+
+def not_applicable(scene: StudyScene, variant: str) -> str:
+    """Why ``variant`` is not run on ``scene`` ('' where it is), recorded as the member's status: a
+    variant that needs full supports runs only where the water fills the box ("free surface"), one that
+    replaces the physical viscosity only where the scene has one ("no physical viscosity")."""
+    if needs_full_supports(variant) and has_free_surface(scene.name):
+        return "free surface"
+    if replaces_physical_viscosity(variant) and not has_physical_viscosity(scene.name):
+        return "no physical viscosity"
+    return ""
+
+
 def applies(scene: StudyScene, variant: str) -> bool:
-    """A variant that needs full supports runs only where the water fills the box; every other one
-    everywhere (a member it does not apply to is recorded as "free surface")."""
-    return not (needs_full_supports(variant) and has_free_surface(scene.name))
+    """The variant runs on the scene (``not_applicable`` gives no reason against it)."""
+    return not not_applicable(scene, variant)
 
 
 def slug(text: str) -> str:
@@ -133,14 +182,22 @@ def finished(path: str) -> bool:
     return existing_result(os.path.dirname(path)) == "complete"
 
 
+REFUSED = "refused"  # the member's config was refused before any compute (no sim.nc): status "refused"
+
+
 def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -> str:
-    """Run one member; returns '' on success or the reason it failed."""
+    """Run one member; returns '' on success or the reason it failed, which starts with ``REFUSED`` where
+    its config was refused before any compute (a wide kernel in a periodic box too short for it, say)."""
     from sphframe import runner
     from sphframe.cli import compose_config
+    from sphframe.registry import ConfigError
 
     try:
         runner.run(compose_config(overrides), out_dir, log=lambda s: None, replace_unfinished=True)
         return ""
+    except ConfigError as err:
+        log(f"  refused: {err}")
+        return f"{REFUSED}: {err}"
     except Exception as err:  # a failing member is a finding: record it, go on
         log(f"  failed: {type(err).__name__}: {err}")
         return f"{type(err).__name__}: {err}"
@@ -167,7 +224,8 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
                 why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
                 if why:
                     failures[(scene.name, variant, dx)] = why
-    ds = collect(out, chosen, variants, quick)
+    refused = {member for member, why in failures.items() if why.startswith(REFUSED)}
+    ds = collect(out, chosen, variants, quick, refused)
     ds.attrs["study_seconds"] = time.perf_counter() - t0
     ds.attrs.update({f"machine_{k}": v for k, v in machine().items()})
     ds.to_netcdf(os.path.join(out, "study.nc"))
@@ -183,8 +241,10 @@ COSTS = {"wall_seconds": "cost_seconds", "compile_seconds": "cost_compile_second
          "particle_steps_per_s": "cost_particle_steps_per_s", "steps": "cost_steps"}
 
 
-def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool = False) -> xr.Dataset:
-    """Gather the members' error and cost attributes into one Dataset."""
+def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool = False,
+            refused: set[tuple[str, str, float]] | frozenset = frozenset()) -> xr.Dataset:
+    """Gather the members' error and cost attributes into one Dataset; the members in ``refused``
+    (scene, variant, dx), whose configs were refused, have the status "refused"."""
     levels = max(len(s.quick_dx if quick else s.dx) for s in scenes)
     shape = (len(scenes), len(variants), levels)
     data: dict[str, np.ndarray] = {}
@@ -196,11 +256,14 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
         for c, h in enumerate(scene.quick_dx if quick else scene.dx):
             dx[a, c] = h
             for b, variant in enumerate(variants):
-                if not applies(scene, variant):
-                    status[a, b, c] = "free surface"
+                why_not = not_applicable(scene, variant)
+                if why_not:
+                    status[a, b, c] = why_not
                     continue
                 path = os.path.join(member_dir(out, scene.name, variant, h), "sim.nc")
                 if not os.path.exists(path):
+                    if (scene.name, variant, h) in refused:
+                        status[a, b, c] = REFUSED
                     continue
                 with xr.open_dataset(path) as m:
                     attrs = dict(m.attrs)

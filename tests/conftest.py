@@ -97,7 +97,7 @@ MODULE_SECONDS = {
     "test_loads.py": 112, "test_cdsbt.py": 98, "test_diffusion.py": 93, "test_output.py": 83,
     "test_sweeps.py": 71, "test_still_tank.py": 71, "test_nothing_lost.py": 63, "test_poiseuille.py": 46,
     "test_plot.py": 44, "test_integrators.py": 44, "test_guard.py": 75, "test_pairs_once.py": 34,
-    "test_standing_wave.py": 75,  # session 41: 41 measured, plus an estimate for the four cdsbt runs added
+    "test_standing_wave.py": 95,  # session 41: 41 measured, plus estimates for the cdsbt runs of sessions 41-42
     "test_config_errors.py": 28, "test_dam_break.py": 21,
     "test_neighbour_list.py": 18, "test_gauges.py": 16, "test_graph.py": 10, "test_corrections.py": 10,
     "test_repulsion_energy.py": 14,  # session 36: 8 tests in about 14 s, an estimate, not measured on a clean clone

@@ -172,3 +172,21 @@ def test_bad_geometry_inputs_stop_before_compute(config) -> None:
         Simulation.build(config("scene=case1", "scene.baffles=[{mount: side}]"))
     with pytest.raises(ConfigError, match=r"frame = 'ship' is not a frame; allowed: inertial, tank"):
         Simulation.build(config("scene=case1", "frame=ship"))
+
+
+def test_lattice_lines_that_dx_rounding_would_drop_are_found() -> None:
+    """``sphframe.lattice.near_miss_points``: in a 0.1 m square box filled to 0.05 m, dx = 0.0016667 (the
+    box's 1/60 to five digits) ends the 60th column 1.2e-3 dx inside the dx/2 gap to the right wall, so
+    ``fluid_lattice`` drops all 30 of its points; at dx = 0.1/60 in full it keeps them and finds none.
+    The prismatic section's chamfers leave at most a few such points (case 1 at 5 mm: one within the
+    band, 3.4e-4 dx), fewer than ``NEAR_MISS_LINE``, so the build lets them be."""
+    from sphframe.lattice import NEAR_MISS_LINE, fluid_lattice, near_miss_points
+
+    box = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]])
+    assert len(fluid_lattice(box, 0.0016667, 0.05)) == 59 * 30
+    missed = near_miss_points(box, 0.0016667, 0.05)
+    assert len(missed) == 30 and np.allclose(missed[:, 0], 59.5 * 0.0016667)
+    assert len(fluid_lattice(box, 0.1 / 60, 0.05)) == 60 * 30 and len(near_miss_points(box, 0.1 / 60, 0.05)) == 0
+    prismatic = registry.build("geometry", {"name": "prismatic_tank"})
+    for dx in (0.008, 0.005, 0.004):  # case 1's fill ratio
+        assert len(near_miss_points(prismatic.polygon(), dx, 0.33 * prismatic.height)) < NEAR_MISS_LINE

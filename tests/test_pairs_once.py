@@ -51,7 +51,8 @@ CASES = {
     # dam break: continuity on fluid and dynamic wall particles, pressure, artificial viscosity, gravity
     "dam_break_artificial": ("scene=dam_break", "run.dx=0.05", "run.t_end=0.3"),
     # the laminar term of eq. 2 over fluid neighbours only (free-slip walls), the standing wave's
-    "standing_wave_laminar_free_slip": ("scene=standing_wave", "run.dx=0.01", "run.t_end=0.2"),
+    "standing_wave_laminar_free_slip": ("scene=standing_wave", "run.dx=0.01", "scene.initial_wave_amplitude=0.01",
+                                        "run.t_end=0.2"),
     # the laminar term with no-slip walls at the wall's own velocity, beside the artificial viscosity
     "dam_break_laminar_no_slip": ("scene=dam_break", "run.dx=0.05", "run.t_end=0.3", "viscosity=laminar_artificial",
                                   "viscosity.wall_velocity=wall"),

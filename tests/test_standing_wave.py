@@ -97,6 +97,56 @@ def test_crest_under_the_lid_is_a_config_error() -> None:
         build("geometry.height=0.17", "scene.fill_ratio=0.5882352941176471", "scene.initial_wave_amplitude=0.07")
 
 
+@pytest.mark.parametrize("dx, laid", [(0.0033333, 0.003332), (0.003, -0.004), (0.01, 0.0)])
+def test_a_dx_that_cannot_lay_the_wave_is_a_config_error(dx: float, laid: float) -> None:
+    """The lattice's columns hold whole particles, so with a = 5 mm = 1.5 dx (dx = 3.33 mm) the columns
+    at the walls are laid 3.33 mm above and below the still level: the run would follow a wave of 0.67 a
+    (the study's standing-wave member at that dx read 0.62-0.72 a at its gauges at t = 0, and its error
+    was 0.114 against 0.023 and 0.015 at 5 and 2.5 mm). More than 5 % of a off at a wall column is
+    refused before any compute, naming the amplitude, the dx, the laid and prescribed elevations and the
+    dx that lay it: a whole fraction of a (0.005, 0.0025, 0.00166667)."""
+    with pytest.raises(ConfigError) as err:
+        build(f"run.dx={dx}")
+    msg = str(err.value)
+    assert msg.startswith(f"scene.initial_wave_amplitude = 0.005 at run.dx = {dx}: the lattice's columns hold whole "
+                          "particles"), msg
+    assert f"{laid:.4g} m" in msg and "more than 5% of a off" in msg
+    assert "allowed: a run.dx that divides the amplitude and the depth 0.1 m, e.g. run.dx = 0.005 or 0.0025" in msg
+    if dx < 0.005:  # the suggestions run from a/floor(a/dx) to a/(ceil(a/dx) + 1)
+        assert "0.0016666666666666668" in msg  # a/3 in full: 0.00166667 would drop the column at the far wall
+
+
+def test_a_dx_whose_last_digits_drop_a_lattice_column_is_a_config_error() -> None:
+    """dx = 0.0016667 m for the 0.1 m tank's 1/600: 60 columns of 0.0016667 m end 1.2e-3 dx short of
+    the dx/2 gap at the right wall, so the lattice dropped that whole column (3 543 water particles
+    instead of 3 600) and the water started 1.5 dx from the wall. The study's standing-wave member at
+    that dx then leaned 2.5 mm across the tank at 0.7 s, and its damping error was 0.21 against 0.015
+    at 2.5 mm (improved, h = 2 dx, stress form). Refused before any compute, with the dx in full."""
+    with pytest.raises(ConfigError) as err:
+        build("run.dx=0.0016667")
+    msg = str(err.value)
+    assert msg.startswith("run.dx = 0.0016667: 57 points of the water's lattice, the first at (0.0991686, "), msg
+    assert "allowed: a dx that fits the tank to full precision (run.dx = 0.1 / 60 = 0.0016666666666666668)" in msg
+    sim = build(f"run.dx={0.1 / 60!r}")
+    assert int((sim.state.fields["kind"] == 0).sum()) == 3600
+
+
+@pytest.mark.parametrize("dx", [0.005, 0.0025, 0.1 / 60, 0.00125, 0.00047])
+def test_a_dx_that_lays_the_wave_is_accepted(dx: float) -> None:
+    """a = 1, 2, 3 and 4 dx lay the crest and trough at the walls' columns exactly (to the cos(k dx/2) of
+    the column's centre); at a = 10.6 dx the rounding stays under dx/2 = 4.7 % of a."""
+    from sphframe.configure import LAID_WAVE_TOLERANCE, wall_column_elevations
+
+    sim = build(f"run.dx={dx}")
+    laid, prescribed = wall_column_elevations(sim, sim.plugins["geometry"], dx, sim.derived.fluid_depth)
+    assert np.abs(laid - prescribed).max() <= LAID_WAVE_TOLERANCE * 0.005
+    f = sim.state.fields
+    fluid = f["kind"] == 0
+    x, y = f["x"][fluid], f["y"][fluid]
+    wall_column = np.abs(x - x.min()) < 1e-9
+    assert y[wall_column].max() + 0.5 * dx - sim.derived.fluid_depth == pytest.approx(laid[0], abs=1e-9)
+
+
 def test_viscous_root_reduces_to_lamb_and_fits_the_wu_curve() -> None:
     """For Re >> 1 the root tends to Lamb's gamma = 2 nu k^2 and omega^2 = g k; at Re = 20 (g = L = 1,
     k = pi, nu = 0.05) gamma = 0.572, not 2 nu k^2 = 0.987, and the damped period is 4.278 (inviscid
@@ -238,11 +288,17 @@ def wide_kernel_waves(tmp_path_factory):
     """The short run with walls that add no drag (cdsbt, normal repulsive profile) and a kernel twice
     dx wide (kernel.h_factor = 2), traditional otherwise, with each form of the laminar term:
     {viscosity: dataset}. About 15 s (stress) and 7 s (laminar) on one thread after the first compile."""
+    return waves_with_each_viscous_form(tmp_path_factory, "boundary=cdsbt", "boundary.profile=normal",
+                                        "kernel.h_factor=2.0")
+
+
+def waves_with_each_viscous_form(tmp_path_factory, *overrides: str) -> dict:
+    """The scene's short run (0.7 s) with ``overrides``, once with each form of the laminar term:
+    {"stress": dataset, "laminar": dataset}."""
     from conftest import run_scene
 
     return {visc: run_scene(tmp_path_factory.mktemp(f"wave_{visc}"), "scene=standing_wave", "run.t_end=0.7",
-                            "boundary=cdsbt", "boundary.profile=normal", "kernel.h_factor=2.0",
-                            f"viscosity={visc}")[1]
+                            *overrides, f"viscosity={visc}")[1]
             for visc in ("stress", "laminar")}
 
 
@@ -255,8 +311,8 @@ def test_stress_form_gives_wu_s_viscous_wave(wide_kernel_waves) -> None:
     was added, 0.0126, 0.047, 0.016 and 0.029 against 0.0131, 0.045, 0.017, 0.053 at 2.5 mm (dx-converged).
     The Laplacian form with the same walls and kernel stays near the inviscid period:
     error_wave_period_viscous 0.139, error_wave_damping 0.112, gamma 3.94 1/s against 5.66. At the
-    scene's h = 1.2 dx the stress form is no better (error_wave_damping 0.134): it needs the wider
-    kernel's neighbours, as Colagrossi et al. 2013 (Phys. Rev. E 87:023302) found for SPH's waves."""
+    scene's h = 1.2 dx the stress form is no better with traditional SPH (error_wave_damping 0.134): it
+    needs the wider kernel's neighbours, or KGC's corrected gradient (the test below)."""
     stress, laminar = wide_kernel_waves["stress"], wide_kernel_waves["laminar"]
     assert stress.attrs["error_wave_period_viscous"] < 0.01
     assert stress.attrs["error_wave_decay_rate"] < 0.09
@@ -264,6 +320,31 @@ def test_stress_form_gives_wu_s_viscous_wave(wide_kernel_waves) -> None:
     assert stress.attrs["error_wave_trough"] < 0.07
     assert laminar.attrs["error_wave_period_viscous"] > 10 * stress.attrs["error_wave_period_viscous"]
     assert laminar.attrs["error_wave_damping"] > 3 * stress.attrs["error_wave_damping"]
+
+
+@pytest.fixture(scope="module")
+def improved_waves(tmp_path_factory):
+    """The short run with the improved method (KGC + MLS + cdsbt) and the cdsbt wall's normal repulsive
+    profile, at the scene's kernel (h = 1.2 dx), with each form of the laminar term: {viscosity: dataset}.
+    About 7 s and 6 s on two threads after the first compile (session 42)."""
+    return waves_with_each_viscous_form(tmp_path_factory, "method=improved", "boundary.profile=normal")
+
+
+def test_stress_form_with_kgc_gives_wu_s_wave_at_the_narrow_kernel(improved_waves) -> None:
+    """Wu, Eatock Taylor & Greaves 2001 at Re = 20 again, at the scene's h = 1.2 dx: with KGC's corrected
+    kernel gradient in the stress divergence the stress form needs no wide kernel. Measured (session 42,
+    dx = 2.5 mm): error_wave_period_viscous 0.0022, error_wave_decay_rate 0.078, error_wave_damping
+    0.0155, error_wave_trough 0.0135; the damping 0.0209 at 5 mm and 0.0150 at 1.667 mm (the accuracy
+    study's variant improved/stress). Without KGC (traditional SPH on the same walls) the same form gave
+    0.134, and KGC without MLS 0.0395. The Laplacian form with the same method and walls:
+    error_wave_period_viscous 0.125, error_wave_damping 0.113, error_wave_trough 0.47."""
+    stress, laminar = improved_waves["stress"], improved_waves["laminar"]
+    assert stress.attrs["error_wave_period_viscous"] < 0.01
+    assert stress.attrs["error_wave_decay_rate"] < 0.12
+    assert stress.attrs["error_wave_damping"] < 0.025
+    assert stress.attrs["error_wave_trough"] < 0.04
+    assert laminar.attrs["error_wave_period_viscous"] > 10 * stress.attrs["error_wave_period_viscous"]
+    assert laminar.attrs["error_wave_damping"] > 4 * stress.attrs["error_wave_damping"]
 
 
 def test_gauges_move_no_faster_than_the_wave(short_wave) -> None:

@@ -19,18 +19,22 @@ def quick(tmp_path_factory):
 
 
 def test_every_variant_gets_a_finite_error_on_every_quick_scene(quick) -> None:
-    """Every variant that applies runs to a finite error; the confined-only ones (the summation density's
-    mean needs full supports) are not run in the quick scenes, which have a free surface, and say so."""
+    """Every variant that applies runs to a finite error. The quick scenes have a free surface and only
+    Monaghan's artificial viscosity, so the confined-only variants (the summation density's mean needs
+    full supports) and the viscous-form ones (the stress form would replace the artificial viscosity)
+    are not run there, and say why."""
     out, ds = quick
     assert list(ds.variant.values) == list(study.VARIANTS)
-    confined = [study.needs_full_supports(str(v)) for v in ds.variant.values]
-    assert any(confined) and all(study.has_free_surface(str(s)) for s in ds.scene.values)
-    free = ds.sel(variant=[v for v, c in zip(ds.variant.values, confined) if not c])
+    assert all(study.has_free_surface(str(s)) and not study.has_physical_viscosity(str(s)) for s in ds.scene.values)
+    confined = [str(v) for v in ds.variant.values if study.needs_full_supports(str(v))]
+    viscous = [str(v) for v in ds.variant.values if study.replaces_physical_viscosity(str(v))]
+    assert confined and viscous
+    free = ds.sel(variant=[v for v in ds.variant.values if v not in confined + viscous])
     assert (free.status.values == "complete").all()
     assert np.isfinite(free.error.values).all()
     assert (free.wall_seconds.values > 0).all() and (free.particle_steps_per_s.values > 0).all()
-    assert (ds.sel(variant=[v for v, c in zip(ds.variant.values, confined) if c]).status.values
-            == "free surface").all()
+    assert (ds.sel(variant=confined).status.values == "free surface").all()
+    assert (ds.sel(variant=viscous).status.values == "no physical viscosity").all()
     stored = xr.open_dataset(out / "study.nc")
     np.testing.assert_array_equal(stored.error.values, ds.error.values)
     table = (out / "study.md").read_text()
@@ -47,7 +51,8 @@ def test_quick_errors_are_within_the_references_tolerances(quick) -> None:
     traditional SPH 1.3 % and 2.0 %, session 28; until then 20 and 12.5 mm, 0.25 % at both; tests/test_still_tank.py
     asserts 0.4 % at 10 mm)."""
     _, ds = quick
-    free_surface_variants = [v for v in ds.variant.values if not study.needs_full_supports(str(v))]  # others: not run
+    free_surface_variants = [v for v in ds.variant.values  # the others are not run there
+                             if study.applies(study.SCENES["dam_break"], str(v))]
     assert (ds.error.sel(scene="dam_break", variant=free_surface_variants).values < 0.20).all()
     assert (ds.error.sel(scene="still_tank", variant="improved").values < 0.01).all()
 
@@ -69,6 +74,34 @@ def test_which_variants_need_a_box_the_water_fills_comes_from_the_configs() -> N
     assert not study.applies(study.SCENES["dam_break"], "improved/confined")
     assert study.applies(study.SCENES["cavity"], "improved/confined") and study.applies(study.SCENES["dam_break"],
                                                                                          "improved")
+
+
+def test_which_variants_need_a_physical_viscosity_comes_from_the_configs() -> None:
+    """The viscous-form variants (``viscosity=stress``, whose plugin ``carries_nu``, and their kernel-width
+    partners) run only in the scenes whose own viscous term is the fluid's nu: the standing wave, the two
+    channels and the cavity. The others have Monaghan's artificial viscosity alone, which the stress form
+    (alpha 0 by default) would remove."""
+    assert [v for v in study.VARIANTS if study.replaces_physical_viscosity(v)] == \
+        ["traditional/wide", "traditional/stress", "traditional/wide_stress", "improved/stress", "improved/wide",
+         "improved/wide_stress"]
+    assert [s for s in study.SCENES if study.has_physical_viscosity(s)] == \
+        ["standing_wave", "poiseuille", "couette", "cavity"]
+    assert study.not_applicable(study.SCENES["dam_break"], "traditional/stress") == "no physical viscosity"
+    assert study.not_applicable(study.SCENES["standing_wave"], "traditional/wide_stress") == ""
+    assert study.not_applicable(study.SCENES["standing_wave"], "improved/confined") == "free surface"
+
+
+def test_a_member_whose_config_is_refused_says_so(tmp_path) -> None:
+    """A member the config check refuses before any compute is recorded as "refused", not as "not run":
+    Couette's periodic box (L = 1 mm) is shorter than three supports of the wide kernel (h = 2 dx) at
+    the study's coarse dx = L/10."""
+    scene = study.SCENES["couette"]
+    why = study.run_member(study.member_overrides(scene, "traditional/wide", 1e-4, False, 1),
+                           str(tmp_path / "member"), log=lambda s: None)
+    assert why.startswith("refused: ") and "geometry.length = 0.001" in why, why
+    ds = study.collect(str(tmp_path), [scene], ["traditional/wide"], refused={("couette", "traditional/wide", 1e-4)})
+    assert list(ds.status.values[0, 0]) == ["refused", "not run", "not run"]
+    assert "| traditional/wide | refused | not run | not run |" in study.markdown(ds)
 
 
 def test_order_is_the_log_log_slope() -> None:
