@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 
 from sphframe.codegen import WALL_LOAD_AXIS, WALL_LOAD_TORQUE, build_pass
+from sphframe.stages import set_wall_rotation
 
 if TYPE_CHECKING:
     from sphframe.simulation import Simulation
@@ -76,9 +77,7 @@ class TankLoads:
         self.npass.set_constant(WALL_LOAD_AXIS[0], ox if tank_frame else ox + ddx)
         self.npass.set_constant(WALL_LOAD_AXIS[1], oy if tank_frame else oy + ddy)
         if "rep_c" in self.npass.consts:  # the repulsive force's wall normals turn with the tank
-            _, _, c, s, *_ = sim.body_force(st.t)
-            self.npass.set_constant("rep_c", c)
-            self.npass.set_constant("rep_s", s)
+            set_wall_rotation(sim, self.npass, "rep")
         self.run_pass()
         f = st.fields
         fx, fy, mz = sum_loads(self.scratch["ax"], self.scratch["ay"], self.scratch[WALL_LOAD_TORQUE], f["m"], f["kind"])

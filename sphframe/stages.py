@@ -267,16 +267,23 @@ def add_wall_velocity(sim: "Simulation", g: Graph, passes: Passes, terms: list[T
                 term.reason, terms=[term]))
 
 
-def turned(sim: "Simulation", npass: NeighbourPass, run: Callable[[], Any]) -> Callable[[], Any]:
+def set_wall_rotation(sim: "Simulation", npass: NeighbourPass, prefix: str) -> None:
+    """Set the pass's wall-normal rotation, the constants ``<prefix>_c`` and ``<prefix>_s`` (cos and sin
+    of the turn from the walls' reference normals nx_ref, ny_ref to their direction now), from the
+    tank's pose at the current time (``Simulation.body_force``)."""
+    _, _, c, s, *_ = sim.body_force(sim.state.t)
+    npass.set_constant(f"{prefix}_c", c)
+    npass.set_constant(f"{prefix}_s", s)
+
+
+def turned(sim: "Simulation", npass: NeighbourPass, run: Callable[[], Any], prefix: str = "wn") -> Callable[[], Any]:
     """``run``, with the pass's wall-normal rotation (constants wn_c, wn_s) set to the tank's angle
     before each call where the walls turn; ``run`` itself where they do not or the pass has none."""
-    if not (sim.plugins["excitation"].moves and "wn_c" in npass.consts):
+    if not (sim.plugins["excitation"].moves and f"{prefix}_c" in npass.consts):
         return run
 
     def run_turned() -> Any:
-        _, _, c, s, *_ = sim.body_force(sim.state.t)
-        npass.set_constant("wn_c", c)
-        npass.set_constant("wn_s", s)
+        set_wall_rotation(sim, npass, prefix)
         return run()
     return run_turned
 
@@ -335,9 +342,7 @@ def add_forces(sim: "Simulation", g: Graph, passes: Passes, terms: list[Term], n
 
         def forces() -> None:
             if turning:
-                _, _, c, s, *_ = sim.body_force(st.t)
-                npass.set_constant("rep_c", c)
-                npass.set_constant("rep_s", s)
+                set_wall_rotation(sim, npass, "rep")
             if along_g:  # gravity in tank axes: R(theta)^T g
                 th = exc.motion(st.t)[0]
                 c, s = math.cos(th), math.sin(th)
