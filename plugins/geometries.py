@@ -175,8 +175,8 @@ class PeriodicChannel(Geometry):
         n = round(self.p["length"] / dx)
         if n < 1 or abs(n * dx - self.p["length"]) > 1e-9 * self.p["length"]:
             raise ConfigError(f"run.dx = {dx:g} does not divide geometry.length = {self.p['length']:g} (the period); "
-                              f"allowed: run.dx = geometry.length / n for a whole n, e.g. "
-                              f"{self.p['length'] / max(n, 1):.6g}")
+                              f"allowed: run.dx = geometry.length / n for a whole n to 1e-9, e.g. "
+                              f"{self.p['length'] / max(n, 1)!r} (n = {max(n, 1)})")
 
 
 @register

@@ -95,13 +95,16 @@ def test_non_periodic_passes_are_generated_as_before(config) -> None:
 
 
 def test_periodic_configuration_errors(config) -> None:
-    """Key, value and what is allowed. By hand: 1 mm / 3e-5 m = 33.3, so dx = 1 mm / 33 = 3.0303e-05 m;
+    """Key, value and what is allowed. By hand: 1 mm / 3e-5 m = 33.3, so dx = 1 mm / 33 = 3.0303e-05 m,
+    suggested in full so that it passes (session 42: to six digits, the suggestion was itself refused);
     kernel support = 2 h = 2 x 2.0 dx = 0.1 mm at dx = 25 um, three of them 0.3 mm."""
     from sphframe.simulation import Simulation
 
     with pytest.raises(ConfigError, match=r"run.dx = 3e-05 does not divide geometry.length = 0.001 \(the period\); "
-                                         r"allowed: run.dx = geometry.length / n for a whole n, e.g. 3.0303e-05"):
+                                         r"allowed: run.dx = geometry.length / n for a whole n to 1e-9, e.g. "
+                                         r"3.0303030303030302e-05 \(n = 33\)"):
         Simulation.build(config("scene=poiseuille", "run.dx=3e-5"))
+    Simulation.build(config("scene=poiseuille", f"run.dx={1e-3 / 33!r}"))  # the suggestion passes
     with pytest.raises(ConfigError, match=r"geometry.length = 0.00025 is shorter than 3 kernel supports "
                                          r"\(3 x 0.0001 m\) at run.dx = 2.5e-05; "
                                          r"allowed: geometry.length >= 0.0003 m or a smaller run.dx"):
