@@ -5,5 +5,5 @@ stabilisation: 1.0  # beta of the residual Laplacian that damps the row-to-row m
 # Use it with KGC's corrected gradient (method=improved) or a wide kernel (kernel.h_factor=2), and with
 # walls that add no drag (boundary.profile=normal): traditional SPH at h = 1.2-1.3 dx gets no better
 # than the Laplacian form (viscosity=laminar), and in no-slip channels the Laplacian form at the scenes'
-# kernel is the closer and cheaper (docs/validation.md, docs/accuracy.md).
+# kernel converges further and costs less (docs/validation.md, docs/accuracy.md).
 alpha: 0.0          # Monaghan artificial viscosity alongside, as in laminar_artificial (0: none)
