@@ -457,4 +457,3 @@ def check_lattice_fits(poly: np.ndarray, dx: float, near_misses: np.ndarray) -> 
         f"line, and the water would start 1.5 dx from that wall; allowed: a dx that fits the tank to full "
         f"precision" + (f" (run.dx = {' or '.join(fits.values())})" if fits else "") + f", or one more than "
         f"{NEAR_MISS_BAND:.0%} of dx off it")
-

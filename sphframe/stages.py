@@ -276,14 +276,14 @@ def set_wall_rotation(sim: "Simulation", npass: NeighbourPass, prefix: str) -> N
     npass.set_constant(f"{prefix}_s", s)
 
 
-def turned(sim: "Simulation", npass: NeighbourPass, run: Callable[[], Any], prefix: str = "wn") -> Callable[[], Any]:
+def turned(sim: "Simulation", npass: NeighbourPass, run: Callable[[], Any]) -> Callable[[], Any]:
     """``run``, with the pass's wall-normal rotation (constants wn_c, wn_s) set to the tank's angle
     before each call where the walls turn; ``run`` itself where they do not or the pass has none."""
-    if not (sim.plugins["excitation"].moves and f"{prefix}_c" in npass.consts):
+    if not (sim.plugins["excitation"].moves and "wn_c" in npass.consts):
         return run
 
     def run_turned() -> Any:
-        set_wall_rotation(sim, npass, prefix)
+        set_wall_rotation(sim, npass, "wn")
         return run()
     return run_turned
 
