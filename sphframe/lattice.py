@@ -175,11 +175,19 @@ def inside_rectangles(pts: np.ndarray, rects: list[tuple[float, float, float, fl
     return mask
 
 
-def _lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float | None,
-             solids: list[tuple[float, float, float, float]] | None,
-             surface: Callable[[np.ndarray], np.ndarray] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The lattice points over the polygon's box, each one's distance inside the walls in dx, and the mask
-    of the points that every other rule keeps (below the surface, left of ``x_max``, off the solids)."""
+NEAR_MISS_BAND = 0.01  # in dx: a point this little closer than dx/2 to a wall is dropped on dx's last digits
+NEAR_MISS_LINE = 8  # so many such points are a lattice line along a wall, not a corner's odd point
+
+
+def lay_fluid_lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float | None = None,
+                      solids: list[tuple[float, float, float, float]] | None = None,
+                      surface: Callable[[np.ndarray], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The water's lattice (``fluid_lattice``) and, from the same points, its near misses: the points
+    it drops although they lie less than ``NEAR_MISS_BAND`` dx closer than dx/2 to a wall. A dx typed
+    to five digits, 0.0016667 for a 0.1 m tank's 1/600, puts the column next to the far wall 1.2e-3 dx
+    too close (the rounding adds up over the 60 columns), and the whole column is dropped: the water
+    starts 1.5 dx from that wall. The corners of a slanted wall leave a few such points at any dx
+    (case 1 at 5 mm: one at 3.4e-4 dx)."""
     lo = poly.min(axis=0)
     hi = poly.max(axis=0)
     nx = int(np.ceil((hi[0] - lo[0]) / dx))
@@ -188,12 +196,14 @@ def _lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float | Non
     pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
     eps = 1e-9 * dx
     top = lo[1] + fill_height + (surface(pts[:, 0]) if surface is not None else 0.0)
-    others = pts[:, 1] < top - eps
+    others = pts[:, 1] < top - eps  # every rule but the walls': below the surface, left of x_max, off the solids
     if x_max is not None:
         others &= pts[:, 0] < x_max - eps
     if solids:
         others &= ~inside_rectangles(pts, solids, 0.5 * dx - eps)
-    return pts, signed_distance_inside(poly, pts) / dx, others
+    inside = signed_distance_inside(poly, pts) / dx
+    kept = inside >= 0.5 - 1e-9
+    return pts[others & kept], pts[others & ~kept & (inside >= 0.5 - NEAR_MISS_BAND)]
 
 
 def fluid_lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float | None = None,
@@ -207,21 +217,4 @@ def fluid_lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float 
     surface(x)`` (the free-surface elevation above the still level, e.g. a cos(k x)). Each lattice
     column then holds round((fill_height + surface(x_c)) / dx) particles: its top particle lies within
     dx (below) of the prescribed surface, and the column's water height n dx within dx/2 of it."""
-    pts, inside, others = _lattice(poly, dx, fill_height, x_max, solids, surface)
-    return pts[others & (inside >= 0.5 - 1e-9)]
-
-
-NEAR_MISS_BAND = 0.01  # in dx: a point this little closer than dx/2 to a wall is dropped on dx's last digits
-NEAR_MISS_LINE = 8  # so many such points are a lattice line along a wall, not a corner's odd point
-
-
-def near_miss_points(poly: np.ndarray, dx: float, fill_height: float, x_max: float | None = None,
-                     solids: list[tuple[float, float, float, float]] | None = None,
-                     surface: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
-    """The water's lattice points that ``fluid_lattice`` drops although they lie less than
-    ``NEAR_MISS_BAND`` dx closer than dx/2 to a wall. A dx typed to five digits, 0.0016667 for a 0.1 m
-    tank's 1/600, puts the column next to the far wall 1.2e-3 dx too close (the rounding adds up over
-    the 60 columns), and the whole column is dropped: the water starts 1.5 dx from that wall. The
-    corners of a slanted wall leave a few such points at any dx (case 1 at 5 mm: one at 3.4e-4 dx)."""
-    pts, inside, others = _lattice(poly, dx, fill_height, x_max, solids, surface)
-    return pts[others & (inside < 0.5 - 1e-9) & (inside >= 0.5 - NEAR_MISS_BAND)]
+    return lay_fluid_lattice(poly, dx, fill_height, x_max, solids, surface)[0]

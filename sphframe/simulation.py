@@ -19,7 +19,7 @@ from sphframe import registry
 from sphframe.codegen import NeighbourPass, Term
 from sphframe.configure import configure
 from sphframe.graph import Graph, Stage
-from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, fluid_lattice, near_miss_points
+from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, lay_fluid_lattice
 from sphframe.neighbours import CellGrid
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient
 from sphframe.registry import ConfigError
@@ -114,9 +114,8 @@ class Simulation:
         x_max = poly[:, 0].min() + self.scene["column_width"] if self.scene["column_width"] > 0 else None
         solids = [pl.rect for pl in self.plates]
         wave = self.initial_elevation if self.scene["initial_wave_amplitude"] > 0 else None
-        fluid = fluid_lattice(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids, surface=wave)
-        check_lattice_fits(poly, d.dx, near_miss_points(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids,
-                                                        surface=wave))
+        fluid, near_misses = lay_fluid_lattice(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids, surface=wave)
+        check_lattice_fits(poly, d.dx, near_misses)
         periodic = {"period_x": self.period_x} if self.period_x > 0 else {}
         try:
             wall_xy, wall_kind, wall_n = self.plugins["boundary"].wall_particles(poly, d.dx, geom.open_edges(),
@@ -440,7 +439,7 @@ class Simulation:
 
 def check_lattice_fits(poly: np.ndarray, dx: float, near_misses: np.ndarray) -> None:
     """Refuse a dx whose last digits decide whether a whole line of the water's lattice is laid
-    (``sphframe.lattice.near_miss_points``: ``NEAR_MISS_LINE`` points or more dropped within
+    (the near misses of ``sphframe.lattice.lay_fluid_lattice``: ``NEAR_MISS_LINE`` points or more dropped within
     ``NEAR_MISS_BAND`` dx of the dx/2 gap to a wall), naming the dx that fits the tank's box exactly."""
     if len(near_misses) < NEAR_MISS_LINE:
         return

@@ -175,12 +175,15 @@ def test_bad_geometry_inputs_stop_before_compute(config) -> None:
 
 
 def test_lattice_lines_that_dx_rounding_would_drop_are_found() -> None:
-    """``sphframe.lattice.near_miss_points``: in a 0.1 m square box filled to 0.05 m, dx = 0.0016667 (the
+    """The near misses of ``sphframe.lattice.lay_fluid_lattice``: in a 0.1 m square box filled to 0.05 m, dx = 0.0016667 (the
     box's 1/60 to five digits) ends the 60th column 1.2e-3 dx inside the dx/2 gap to the right wall, so
     ``fluid_lattice`` drops all 30 of its points; at dx = 0.1/60 in full it keeps them and finds none.
     The prismatic section's chamfers leave at most a few such points (case 1 at 5 mm: one within the
     band, 3.4e-4 dx), fewer than ``NEAR_MISS_LINE``, so the build lets them be."""
-    from sphframe.lattice import NEAR_MISS_LINE, fluid_lattice, near_miss_points
+    from sphframe.lattice import NEAR_MISS_LINE, fluid_lattice, lay_fluid_lattice
+
+    def near_miss_points(*args):
+        return lay_fluid_lattice(*args)[1]
 
     box = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]])
     assert len(fluid_lattice(box, 0.0016667, 0.05)) == 59 * 30
