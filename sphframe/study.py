@@ -112,14 +112,21 @@ def needs_full_supports(variant: str) -> bool:
 
 
 @functools.cache
+def scene_config(scene: str) -> dict[str, Any]:
+    """The study scene's composed config, with its study overrides (composed once per scene)."""
+    from sphframe.cli import compose_config
+
+    return compose_config([f"scene={SCENES[scene].name}", *SCENES[scene].overrides])
+
+
+@functools.cache
 def has_free_surface(scene: str) -> bool:
     """The scene's water has a free surface, by the rule the build refuses such corrections with
     (``sphframe.configure.free_surface``), read from its composed config."""
-    from sphframe.cli import compose_config
     from sphframe.configure import free_surface
     from sphframe.schema import SCENE_PARAMS, check_block
 
-    cfg = compose_config([f"scene={SCENES[scene].name}", *SCENES[scene].overrides])
+    cfg = scene_config(scene)
     return bool(free_surface(check_block(cfg["scene"], SCENE_PARAMS, "scene"), cfg["geometry"]))
 
 
@@ -139,9 +146,8 @@ def has_physical_viscosity(scene: str) -> bool:
     fluid.nu > 0), read from its composed config. Elsewhere (water with Monaghan's artificial viscosity
     only) the stress form would replace the artificial viscosity the scene needs."""
     from sphframe import registry
-    from sphframe.cli import compose_config
 
-    cfg = compose_config([f"scene={SCENES[scene].name}", *SCENES[scene].overrides])
+    cfg = scene_config(scene)
     return bool(registry.get("viscosity", cfg["viscosity"]["name"]).carries_nu and float(cfg["fluid"]["nu"]) > 0)
 
 
