@@ -314,6 +314,65 @@ def convergence_order(dx: np.ndarray, err: np.ndarray) -> float:
     return float(np.polyfit(np.log(dx[ok]), np.log(err[ok]), 1)[0])
 
 
+def pareto_front(seconds: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """Indices of the members on the Pareto front of error against wall time, fastest first: those that
+    no other member matches on both, as fast or faster and as accurate or more, being better at one. A
+    member with a nan time or error is not on it."""
+    ok = np.flatnonzero(np.isfinite(seconds) & np.isfinite(error))
+    best = math.inf
+    front = []
+    for k in ok[np.lexsort((error[ok], seconds[ok]))]:
+        if error[k] < best:
+            front.append(int(k))
+            best = float(error[k])
+    return np.array(front, dtype=int)
+
+
+def scene_front(s: xr.Dataset) -> list[tuple[str, int]]:
+    """(variant, level) of one scene's complete members on its Pareto front, fastest first."""
+    members = [(str(v), int(k)) for v in s.variant.values for k in s.level.values
+               if str(s.status.sel(variant=v, level=k).values) == "complete"]
+    if not members or "wall_seconds" not in s:
+        return []
+    seconds = np.array([float(s.wall_seconds.sel(variant=v, level=k)) for v, k in members])
+    error = np.array([float(s.error.sel(variant=v, level=k)) for v, k in members])
+    return [members[k] for k in pareto_front(seconds, error)]
+
+
+def cost_base(variant: str) -> str | None:
+    """The variant a variant's cost is measured against: improved for the improved family, traditional
+    for the rest, none for traditional itself."""
+    if variant == "traditional":
+        return None
+    return "improved" if variant.startswith("improved/") else "traditional"
+
+
+COST_MIN_SECONDS = 1.0  # a member's stepping shorter than this measures the start-up of each step, not its pair loops
+
+
+def cost_ratios(ds: xr.Dataset, min_seconds: float = COST_MIN_SECONDS) -> dict[str, tuple[str, float, float, float, int]]:
+    """Per variant: (its base, and the median, least and largest over the members both completed of
+    its time per particle-step over the base's, and how many members that is). The ratio of one run's
+    members on one machine, so the machine's speed cancels out. Only members whose base stepped for at
+    least ``min_seconds`` count: the channels' coarse members step for 0.1 s, in which the fixed cost of
+    each step and of the output outweighs the pair loops whose cost the ratio is to measure."""
+    out: dict[str, tuple[str, float, float, float, int]] = {}
+    if "particle_steps_per_s" not in ds:
+        return out
+    done = ds.status == "complete"
+    for variant in ds.variant.values:
+        base = cost_base(str(variant))
+        if base is None or base not in ds.variant.values:
+            continue
+        both = (done.sel(variant=variant) & done.sel(variant=base)).values \
+            & (ds.wall_seconds.sel(variant=base).values >= min_seconds)
+        ratio = (ds.particle_steps_per_s.sel(variant=base) / ds.particle_steps_per_s.sel(variant=variant)).values
+        ratio = ratio[both & np.isfinite(ratio)]
+        if ratio.size:
+            out[str(variant)] = (base, float(np.median(ratio)), float(ratio.min()), float(ratio.max()), int(ratio.size))
+    return out
+
+
 def markdown(ds: xr.Dataset) -> str:
     """One table per scene: error, stepping wall time (s) and M particle-steps/s per variant and dx."""
     out = ["# Accuracy against cost\n"]
@@ -340,6 +399,20 @@ def markdown(ds: xr.Dataset) -> str:
                 cells.append(f"{float(v.error.sel(level=k)):.3g} / {float(v.wall_seconds.sel(level=k)):.1f} / "
                              f"{float(v.particle_steps_per_s.sel(level=k)) / 1e6:.2f}")
             out.append(f"| {variant} | {' | '.join(cells)} | {float(v.order):.2f} |\n")
+        front = scene_front(s)
+        if front:
+            out.append("\nPareto front, fastest first (no other member is both faster and more accurate): "
+                       + "; ".join(f"{v} at {float(s.dx.sel(level=k)) * 1000:.3g} mm "
+                                   f"({float(s.error.sel(variant=v, level=k)):.3g} in "
+                                   f"{float(s.wall_seconds.sel(variant=v, level=k)):.2g} s)" for v, k in front)
+                       + ".\n")
+    ratios = cost_ratios(ds)
+    if ratios:
+        out.append("\n## Cost per particle-step\n\nEach variant's time per particle-step over its base's, "
+                   f"over the members both completed in this run whose base stepped for {COST_MIN_SECONDS:g} s or more.\n\n"
+                   "| variant | against | median | least | largest | members |\n|---|---|---|---|---|---|\n")
+        for variant, (base, med, low, high, n) in ratios.items():
+            out.append(f"| {variant} | {base} | {med:.2f} | {low:.2f} | {high:.2f} | {n} |\n")
     return "".join(out)
 
 
@@ -360,7 +433,10 @@ def _plain_log_labels(axis: Any) -> None:
 
 
 def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -> None:
-    """Error against stepping wall time per scene, one line per variant through its resolutions."""
+    """Error against stepping wall time per scene, one line per variant through its resolutions. The
+    variants with a member on the scene's Pareto front are drawn in colour (the same colour in every
+    panel) and named in the panel's legend, the front itself as a black step line; the other variants
+    are thin grey lines."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -371,29 +447,39 @@ def pareto_plot(ds: xr.Dataset, path: str, log: Callable[[str], None] = print) -
     scenes = list(ds.scene.values)
     ncol = min(3, len(scenes))
     nrow = (len(scenes) + ncol - 1) // ncol
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 3.6 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.8 * ncol, 3.9 * nrow), squeeze=False)
     for ax in axes.flat[len(scenes):]:
         ax.set_visible(False)
+    palette = plt.get_cmap("tab20")
+    colour = {str(v): palette(k % 20) for k, v in enumerate(ds.variant.values)}
     for ax, scene in zip(axes.flat, scenes):
         s = ds.sel(scene=scene)
+        if "wall_seconds" not in s:
+            continue
+        front = scene_front(s)
+        on_front = {v for v, _ in front}
         for variant in s.variant.values:
             v = s.sel(variant=variant)
-            ok = np.isfinite(v.error.values) & np.isfinite(v.wall_seconds.values) if "wall_seconds" in v else None
-            if ok is None or not ok.any():
+            ok = (v.status == "complete").values & np.isfinite(v.error.values) & np.isfinite(v.wall_seconds.values)
+            if not ok.any():
                 continue
-            ax.loglog(v.wall_seconds.values[ok], v.error.values[ok], marker="o", label=str(variant),
-                      ls="--" if "wendland" in str(variant) else "-")
+            if str(variant) in on_front:
+                ax.loglog(v.wall_seconds.values[ok], v.error.values[ok], marker="o", ms=4, lw=1.6,
+                          color=colour[str(variant)], label=str(variant), zorder=3)
+            else:
+                ax.loglog(v.wall_seconds.values[ok], v.error.values[ok], marker=".", ms=3, lw=0.7,
+                          color="0.75", zorder=1)
+        if front:
+            t = [float(s.wall_seconds.sel(variant=v, level=k)) for v, k in front]
+            e = [float(s.error.sel(variant=v, level=k)) for v, k in front]
+            ax.step(t, e, where="post", color="black", lw=1.0, ls="--", label="Pareto front", zorder=4)
         for axis in (ax.xaxis, ax.yaxis):
             _plain_log_labels(axis)
         ax.set_xlabel("wall time of the stepping (s)")
         ax.set_ylabel(f"error_{s.headline.values}")
-        ax.set_title(str(scene))
+        ax.set_title(f"{scene} (grey: off the front)", fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
-    labelled: dict[str, Any] = {}  # every variant drawn in any panel, once (a confined-only one is not in the first)
-    for ax in axes.flat:
-        for handle, label in zip(*ax.get_legend_handles_labels()):
-            labelled.setdefault(label, handle)
-    axes.flat[0].legend(list(labelled.values()), list(labelled.keys()), fontsize=7)
+        ax.legend(fontsize=6.5, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -110,6 +110,41 @@ def test_order_is_the_log_log_slope() -> None:
     assert math.isnan(study.convergence_order(dx, np.array([np.nan, np.nan, 1.0])))
 
 
+def test_the_pareto_front_keeps_the_members_nothing_beats_on_both() -> None:
+    """The Pareto front of error against time (fastest first): a member stays unless another is as fast
+    or faster and as accurate or more, and better at one. Here the 3 s member is beaten by the 2 s one
+    (0.1 < 0.3), the second 4 s member by the first (same time, 0.05 < 0.08), and the nan member is
+    not a result."""
+    seconds = np.array([1.0, 2.0, 3.0, 4.0, 4.0, 8.0, np.nan])
+    error = np.array([0.5, 0.1, 0.3, 0.05, 0.08, 0.01, 0.001])
+    assert list(study.pareto_front(seconds, error)) == [0, 1, 3, 5]
+    assert list(study.pareto_front(np.array([1.0, 1.0]), np.array([0.2, 0.2]))) == [0]
+
+
+def test_the_quick_study_names_its_front_and_its_costs(quick) -> None:
+    """Every scene's table is followed by its Pareto front, and every variant with a base by its median
+    time per particle-step over that base's, both from the run's own members."""
+    _, ds = quick
+    s = ds.sel(scene="still_tank")
+    front = study.scene_front(s)
+    assert front, "a scene with complete members has a front"
+    times = [float(s.wall_seconds.sel(variant=v, level=k)) for v, k in front]
+    errors = [float(s.error.sel(variant=v, level=k)) for v, k in front]
+    assert times == sorted(times) and errors == sorted(errors, reverse=True)
+    fastest = np.nanmin(np.where(s.status.values == "complete", s.wall_seconds.values, np.nan))
+    assert times[0] == fastest
+    ratios = study.cost_ratios(ds, min_seconds=0.0)  # the quick members step for well under a second
+    base, med, low, high, n = ratios["improved"]
+    by_hand = (ds.particle_steps_per_s.sel(variant="traditional") / ds.particle_steps_per_s.sel(variant="improved")).values
+    assert base == "traditional" and n == 4
+    assert (med, low, high) == pytest.approx((np.median(by_hand), by_hand.min(), by_hand.max()))
+    assert study.cost_ratios(ds, min_seconds=1e9) == {}
+    assert "improved/stress" not in ratios  # no member of it ran: no physical viscosity in these scenes
+    assert ratios["improved/wendland"][0] == "improved" and ratios["+kgc"][0] == "traditional"
+    text = study.markdown(ds)
+    assert text.count("Pareto front, fastest first") == len(ds.scene)
+
+
 def test_a_complete_member_is_not_run_again(quick, monkeypatch) -> None:
     out, _ = quick
     ran = []
