@@ -203,32 +203,6 @@ def check_initial_wave(sim: "Simulation", geom: registry.Plugin, dx: float, dept
     if not geom.open_edges() and a > lid:
         raise ConfigError(f"{key} = {a} puts the crest within dx of the lid (tank height {geom.height:.4g} m, "
                           f"depth {depth:.4g} m); allowed: 0 <= {key} <= {lid:.4g} m")
-    laid, prescribed = wall_column_elevations(sim, geom, dx, depth)
-    if np.abs(laid - prescribed).max() > LAID_WAVE_TOLERANCE * a:
-        fits = [a / n for n in range(max(1, math.floor(a / dx)), math.ceil(a / dx) + 2)
-                if np.abs(np.subtract(*wall_column_elevations(sim, geom, a / n, depth))).max() <= LAID_WAVE_TOLERANCE * a]
-        raise ConfigError(
-            f"{key} = {a} at run.dx = {dx}: the lattice's columns hold whole particles, so the wave would be laid "
-            f"with {laid[0]:.4g} m and {laid[1]:.4g} m at the walls' columns instead of {prescribed[0]:.4g} m and "
-            f"{prescribed[1]:.4g} m, more than {LAID_WAVE_TOLERANCE:.0%} of a off (the run would follow a wave of "
-            f"another amplitude); allowed: a run.dx that divides the amplitude and the depth "
-            f"{depth:.4g} m" + (f", e.g. run.dx = {' or '.join(repr(h) for h in fits)}" if fits else ""))
-
-
-LAID_WAVE_TOLERANCE = 0.05  # of the amplitude: the lattice's rounding at the crest and trough (below dx/2 for a >= 10 dx)
-
-
-def wall_column_elevations(sim: "Simulation", geom: registry.Plugin, dx: float, depth: float) -> tuple[np.ndarray, np.ndarray]:
-    """The initial surface's elevation above the still level at the lattice columns next to the two walls
-    (the first mode's crest and trough), as ``sphframe.lattice.fluid_lattice`` lays it and as prescribed:
-    a column at x holds the cell centres (j + 1/2) dx below depth + eta(x), so its water is n dx high."""
-    x0 = float(geom.polygon()[:, 0].min())
-    columns = x0 + (np.arange(math.ceil(geom.width / dx) + 1) + 0.5) * dx
-    columns = columns[columns <= x0 + geom.width - 0.5 * dx + 1e-9 * dx]
-    x = np.array([columns[0], columns[-1]])
-    prescribed = sim.initial_elevation(x)
-    rows = np.maximum(np.ceil((depth + prescribed) / dx - 0.5 - 1e-9), 0.0)
-    return rows * dx - depth, prescribed
 
 
 def scene_list(sim: "Simulation", block: str, kind: str, default: str, accept: Callable[[Any], bool],

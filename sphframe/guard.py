@@ -8,7 +8,8 @@ Mach-number-squared level, about 1 % for c0 = 10 v_max):
   inside      the particle is inside the tank's wall line (tank coordinates, open edges excepted) and
               outside every baffle;
   density     |rho / rho0 - 1| <= run.guard_density_band;
-  mass        the total fluid mass equals its initial value;
+  mass        the total fluid mass equals its initial value, to the rounding of its sum (unequal masses,
+              as a laid wave's, sum in the order the particles' sort gives them);
   energy      the fluid's kinetic energy in the tank frame stays below its initial value plus the
               work of gravity and of the excitation plus the energy its start stored (elastic, and a
               repulsive wall's potential), within run.guard_energy_tolerance of M (g d + v_ref^2) plus
@@ -109,7 +110,11 @@ class Guard:
         self.plates = np.array([pl.rect for pl in sim.plates], dtype=np.float64).reshape(-1, 4)
         st = sim.state
         self.flag = np.zeros(st.n, dtype=np.int64)
-        self.mass0 = float(st.fields["m"][st.fields["kind"] == 0].sum())
+        fluid_mass = st.fields["m"][st.fields["kind"] == 0]
+        self.mass0 = float(fluid_mass.sum())
+        # the sum's rounding bound, n eps M: 0 where every mass is the same (the sum is then the same in
+        # any order), far below one particle's mass M / n otherwise
+        self.mass_rounding = 0.0 if np.all(fluid_mass == fluid_mass[:1]) else len(fluid_mass) * 2.0**-52 * self.mass0
         self.saved = {k: np.empty_like(st.fields[k]) for k in st.persistent}
         self.saved_time = (0.0, 0, 0.0)
         self.checks = 0
@@ -131,7 +136,7 @@ class Guard:
             i = int(bad[0])
             return Violation(CHECKS[int(self.flag[i])], i, st.step, st.t)
         mass = float(f["m"][f["kind"] == 0].sum())
-        if mass != self.mass0:
+        if abs(mass - self.mass0) > self.mass_rounding:
             return Violation(f"total fluid mass changed from {self.mass0:.12g} to {mass:.12g} kg/m", -1, st.step, st.t)
         if self.energy is not None:
             self.energy.update()

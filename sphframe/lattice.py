@@ -206,6 +206,46 @@ def lay_fluid_lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: fl
     return pts[others & kept], pts[others & ~kept & (inside >= 0.5 - NEAR_MISS_BAND)]
 
 
+def fit_columns_to_surface(points: np.ndarray, dx: float,
+                           surface: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Stretch each lattice column so that its water ends at the prescribed surface y = surface(x); returns
+    the moved points (same order) and each point's volume factor s, its volume being s dx^2.
+
+    A lattice column holds whole particles, so its water height n dx misses the surface by up to dx/2.
+    Over the standing wave's a cos(k x) (0.1 m tank, a = 5 mm) that rounding laid the first mode at
+    1.136 a at a = dx, 1.033 a at a = 2 dx and 1.018 a at a = 3 dx, and at 0.81 a at a = 1.5 dx (its
+    wall columns at 0.67 a). Here the column's top run, its particles from the top down to the first
+    gap (the whole column in a plain tank), is stretched about its lower edge b = y_low - dx/2 by
+    s = (S - b) / (y_top + dx/2 - b), S = surface(x): y' = b + s (y - b). Each of its particles then
+    stands for s dx^2 of water (mass rho0 s dx^2), so the column holds exactly the water below S, and
+    the lattice's first mode is a to rounding. A column whose top is not within dx/2 of S (cut by a wall
+    or a solid) is left as it is (s = 1)."""
+    pts = np.array(points, dtype=np.float64, copy=True)
+    scale = np.ones(len(pts))
+    if not len(pts):
+        return pts, scale
+    column = np.round((pts[:, 0] - pts[:, 0].min()) / dx).astype(np.int64)
+    order = np.lexsort((pts[:, 1], column))
+    starts = np.flatnonzero(np.r_[True, np.diff(column[order]) != 0])
+    ends = np.r_[starts[1:], len(order)]
+    x_col = pts[order[starts], 0]
+    target = np.asarray(surface(x_col), dtype=np.float64)
+    eps = 1e-9 * dx
+    for c, (i0, i1) in enumerate(zip(starts, ends)):
+        members = order[i0:i1]
+        y = pts[members, 1]
+        gaps = np.flatnonzero(np.diff(y) > 1.5 * dx)
+        run = members[gaps[-1] + 1:] if len(gaps) else members
+        top = pts[run[-1], 1] + 0.5 * dx
+        if abs(target[c] - top) > 0.5 * dx + eps:
+            continue
+        bottom = pts[run[0], 1] - 0.5 * dx
+        s = (target[c] - bottom) / (top - bottom)
+        pts[run, 1] = bottom + s * (pts[run, 1] - bottom)
+        scale[run] = s
+    return pts, scale
+
+
 def fluid_lattice(poly: np.ndarray, dx: float, fill_height: float, x_max: float | None = None,
                   solids: list[tuple[float, float, float, float]] | None = None,
                   surface: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:

@@ -19,7 +19,7 @@ from sphframe import registry
 from sphframe.codegen import NeighbourPass, Term
 from sphframe.configure import configure
 from sphframe.graph import Graph, Stage
-from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, lay_fluid_lattice
+from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, fit_columns_to_surface, lay_fluid_lattice
 from sphframe.neighbours import CellGrid
 from sphframe.physics import BodyForce, Continuity, Gravity, PressureGradient
 from sphframe.registry import ConfigError
@@ -116,6 +116,10 @@ class Simulation:
         wave = self.initial_elevation if self.scene["initial_wave_amplitude"] > 0 else None
         fluid, near_misses = lay_fluid_lattice(poly, d.dx, d.fluid_depth, x_max=x_max, solids=solids, surface=wave)
         check_lattice_fits(poly, d.dx, near_misses)
+        volume = np.ones(len(fluid))
+        if wave is not None:
+            still = poly[:, 1].min() + d.fluid_depth
+            fluid, volume = fit_columns_to_surface(fluid, d.dx, lambda x: still + wave(x))
         periodic = {"period_x": self.period_x} if self.period_x > 0 else {}
         try:
             wall_xy, wall_kind, wall_n = self.plugins["boundary"].wall_particles(poly, d.dx, geom.open_edges(),
@@ -127,6 +131,7 @@ class Simulation:
                               f"allowed: a boundary.spacing that divides geometry.length") from err
 
         self.state: ParticleState = make_state(fluid, wall_xy, wall_kind, d.rho0, d.mass)
+        self.state.fields["m"][:len(fluid)] *= volume
         if len(wall_xy):
             sliding = geom.wall_velocity(wall_xy)
             self.state.fields["u"][len(fluid):] = sliding[:, 0]

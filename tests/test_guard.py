@@ -268,7 +268,7 @@ def test_energy_from_the_verlet_resets_stops_a_weakly_viscous_wave(config, tmp_p
 
 WAVE_GROWTHS = {  # (Re, Euler step every N steps, method): where the energy check stopped it (session 36)
     "traditional_Re500_N2": (500.0, 2, "traditional", 0.870),
-    "improved_Re2000_N5": (2000.0, 5, "improved", 0.791),
+    "improved_Re2000_N5": (2000.0, 5, "improved", 0.647),
 }
 
 
@@ -280,7 +280,9 @@ def test_the_energy_check_stops_the_slow_growths_of_the_verlet_resets(config, tm
     0.0014 of the scale beyond the stores; the improved method at Re = 2000 every 5 steps, 9.3 E0 by
     1.3 s (E0 = rho0 g a^2 W / 4, the wave's own energy). The third, Re = 2000 every 20 steps, stopped
     at 0.718 s. With the tolerance at 0.001 the check stops each within 1 s with the Verlet plugin's
-    hint: measured at t = 0.870 s and 0.791 s, at 7.1 E0 and 7.7 E0 (session 36). Asserted: stopped
+    hint: measured at t = 0.870 s and 0.791 s, at 7.1 E0 and 7.7 E0 (session 36); the improved one at
+    0.647 s since session 43 laid the wave exactly (its staircase start had a first mode 3.3 % high and
+    a rounding residue in the others). Asserted: stopped
     within 0.1 s of that, and the file keeps the last good frame, at more than 5 E0."""
     import math
 
@@ -294,11 +296,13 @@ def test_the_energy_check_stops_the_slow_growths_of_the_verlet_resets(config, tm
         runner.run(cfg, str(tmp_path), log=lambda s: None)
     msg = str(info.value)
     assert msg.startswith("stability guard: energy grew: ") and "Hint: the Verlet scheme's Euler step" in msg
-    assert "(allowed: run.guard_energy_tolerance = 0.001" in msg  # the standing wave's walls store nothing
+    assert "(allowed: run.guard_energy_tolerance = 0.001" in msg  # the walls' store is next to nothing (below)
     t_stop = float(msg.split(", at t = ")[1].split(" s")[0])
     assert abs(t_stop - t_measured) < 0.1, msg
     ds = xr.open_dataset(tmp_path / "sim.nc")
-    assert ds.attrs["energy_tolerance"] == 0.001
+    # the walls store next to nothing: the laid wave's columns, stretched to the surface, bring their
+    # bottom particles up to (1 - s) dx/2 = 0.006 dx nearer the floor (1.5e-7 of the scale for cdsbt)
+    assert ds.attrs["energy_tolerance"] == pytest.approx(0.001, abs=1e-6)
     assert ds.energy_kinetic.values[-1] > 5.0 * 1000.0 * 9.81 * 0.005**2 * 0.1 / 4.0
 
 

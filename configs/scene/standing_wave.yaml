@@ -8,8 +8,9 @@
 #   Re = 20  ->  nu = sqrt(9.81 * 0.1^3) / 20 = 4.9523e-3 m^2/s (a syrup, not water), t_ref = 0.10096 s.
 # Linear theory: T_lin = 2 pi / sqrt(g k tanh(k d)) = 0.3586 s; the viscous root gives T_visc = 0.4326 s
 # and a decay rate 5.66 1/s (Lamb's 2 nu k^2 = 9.78 1/s holds only for Re >> 1).
-# a = 5 mm: a/d = 0.05 (linear), 2 dx at the default dx = 2.5 mm (40 x 40 water particles), and a
-# multiple of dx at dx = 2.5, 1.667, 1.25 mm, so the laid-out columns hold the prescribed surface.
+# a = 5 mm: a/d = 0.05 (linear), 2 dx at the default dx = 2.5 mm (40 x 40 water particles). Any dx lays
+# the surface exactly: each lattice column is stretched to it with its particles' volumes
+# (sphframe.lattice.fit_columns_to_surface).
 defaults:
   - override /integrator: verlet_euler5
   - override /geometry: rectangular_tank
