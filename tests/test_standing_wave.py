@@ -192,13 +192,18 @@ def test_period_is_the_inviscid_linear_one(short_wave) -> None:
     viscous lengthening to T_visc = 0.4326 s (20.7 %), its period lying within a fifth of that of the
     inviscid one. Measured: 2.12 % (session 43, the wave laid exactly; 1.17 % from the staircase start
     of sessions 13-42, whose first mode stood 3.3 % high and whose rounding residue fed the other modes)."""
+    _, ds = short_wave
+    assert viscous_lengthening() == pytest.approx(0.207, abs=1e-3)
+    assert ds.attrs["error_wave_period"] < 0.2 * viscous_lengthening()
+
+
+def viscous_lengthening() -> float:
+    """T_visc / T_lin - 1 of the scene (W = d = 0.1 m, nu = 4.9523e-3 m^2/s, Re = 20): how much longer
+    the viscous root's period is than linear theory's (Lamb 1932, art. 349)."""
     from plugins.validations import viscous_wave_root
 
-    _, ds = short_wave
     k, g, d, nu = math.pi / 0.1, G, 0.1, 4.9523e-3
-    lengthening = math.sqrt(g * k * math.tanh(k * d)) / viscous_wave_root(k, g, nu, d).imag - 1.0
-    assert lengthening == pytest.approx(0.207, abs=1e-3)
-    assert ds.attrs["error_wave_period"] < 0.2 * lengthening
+    return math.sqrt(g * k * math.tanh(k * d)) / viscous_wave_root(k, g, nu, d).imag - 1.0
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
@@ -383,11 +388,12 @@ def test_default_scene_traditional(tmp_path) -> None:
     (the inviscid period, as in the short run), error_wave_trough 0.27, the short run's first trough
     (its strict expected failure, test_first_trough_is_wu_s). Session 15 measured 0.0117, 0.112 and a
     trough error of 0.072 with the highest-particle gauges, whose dropout at t* = 3.3 was that trough.
-    Bounds: the short run's period bound, damping 0.13."""
+    Bounds: the short run's period bound (within a fifth of the viscous lengthening, since session 43
+    laid the wave exactly: measured 2.12 %), damping 0.13."""
     from conftest import run_scene
 
     _, ds = run_scene(tmp_path, "scene=standing_wave")
-    assert ds.attrs["error_wave_period"] < 0.015
+    assert ds.attrs["error_wave_period"] < 0.2 * viscous_lengthening()
     assert ds.attrs["error_wave_damping"] < 0.13
 
 
