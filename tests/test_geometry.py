@@ -193,3 +193,33 @@ def test_lattice_lines_that_dx_rounding_would_drop_are_found() -> None:
     prismatic = registry.build("geometry", {"name": "prismatic_tank"})
     for dx in (0.008, 0.005, 0.004):  # case 1's fill ratio
         assert len(near_miss_points(prismatic.polygon(), dx, 0.33 * prismatic.height)) < NEAR_MISS_LINE
+
+
+def test_columns_are_stretched_to_the_surface_above_a_gap_and_not_where_something_else_cuts_them() -> None:
+    """fit_columns_to_surface (the laid initial wave, docs/validation.md "The laid wave"), on a 0.1 m box
+    laid at dx = 10 mm below the surface y = 0.0536 m: a column's top run is stretched about its lower
+    edge so that its water ends at the surface, each particle standing for s dx^2. Over a solid plate
+    (x 0.04-0.06 m, y 0.02-0.03 m) the run above the plate is stretched from its own lower edge and the
+    particles below the plate stay put. A column whose top is held more than dx/2 below the surface by a
+    second solid (x 0.08-0.1 m, from y = 0.035 m up) is left as laid (s = 1)."""
+    from sphframe.lattice import fit_columns_to_surface, fluid_lattice
+
+    dx, level = 0.01, 0.0536
+    box = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]])
+    plate, lid = (0.04, 0.02, 0.06, 0.03), (0.08, 0.035, 0.1, 0.1)
+    laid = fluid_lattice(box, dx, level, solids=[plate, lid])
+    moved, s = fit_columns_to_surface(laid, dx, lambda x: np.full(len(x), level))
+    assert np.array_equal(moved[:, 0], laid[:, 0])
+    for x in np.unique(laid[:, 0]):
+        col = np.flatnonzero(laid[:, 0] == x)
+        if x > lid[0]:  # held under the second solid: top at 0.025 + dx/2, 2.36 dx below the surface
+            assert np.all(s[col] == 1.0) and np.array_equal(moved[col], laid[col])
+            continue
+        above = col[laid[col, 1] > plate[3]] if plate[0] < x < plate[2] else col
+        below = np.setdiff1d(col, above)
+        assert np.array_equal(moved[below], laid[below]) and np.all(s[below] == 1.0)
+        bottom = laid[above, 1].min() - 0.5 * dx  # the run's lower edge stays: the floor, or the plate's top side
+        assert (s[above] * dx).sum() == pytest.approx(level - bottom, rel=1e-12)  # its water ends at the surface
+        top = np.argmax(moved[above, 1])
+        assert moved[above[top], 1] + 0.5 * s[above[top]] * dx == pytest.approx(level, abs=1e-12)
+    assert len(np.unique(s[s != 1.0])) == 2  # the open columns share one s, the runs over the plate another
