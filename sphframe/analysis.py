@@ -7,8 +7,13 @@ numeric coordinates where every value is a number. The probe series keep their `
 ``gauge``) dimension; ``probe_time`` is the sample index's nominal time (the longest member's sample
 times), and ``sample_time`` holds each member's own sample times (members are aligned by sample
 index and padded with NaN, so shorter runs and stopped members fit). Members that failed, or
-combinations that were never run, are NaN with their ``status``. The arrays are dask arrays: nothing
-is read until it is computed. Particle frames are left out (open ``member_dir``'s ``sim.nc`` for them).
+combinations that were never run, are NaN with their ``status``. The arrays are dask arrays, so that
+metrics over the sweep compose lazily; each member's probe series (kilobytes to a few MB) is read when
+the sweep is opened and its file closed at once, so that no netCDF handle outlives the call. A handle
+left open for dask to read later is shared with any other open of the same file in the process
+(xarray's file cache), and closing one of them could leave the other dangling: a segfault in a later
+open of the same sweep (seen once in session 43's clean-clone test run). Particle frames are left out
+(open ``member_dir``'s ``sim.nc`` for them).
 
 :func:`probe_metrics` gives the peak and RMS pressure per probe and member; :func:`first_mode_period`
 the linear first sloshing mode of the tank at a fill ratio.
@@ -137,20 +142,21 @@ def _coordinate(values: list[str | None]) -> tuple[list[Any], dict[str | None, A
 
 
 def _series(m: Member, n: int | None = None) -> xr.Dataset | None:
-    """The member's probe_time series lazily (dask), with ``sample_time`` as a variable; None without."""
+    """The member's probe_time series, read and its file closed, as one dask chunk per member, with
+    ``sample_time`` as a variable; None without."""
     if m.nc is None:
         return None
     try:
-        ds = xr.open_dataset(m.nc, chunks={SERIES_DIM: -1})  # one chunk per member (on disk: 1 per sample)
+        with xr.open_dataset(m.nc) as ds:
+            names = [v for v, da in ds.data_vars.items() if SERIES_DIM in da.dims]
+            if not names or SERIES_DIM not in ds.dims:
+                return None
+            out = ds[names].load()
     except (OSError, ValueError):
         return None
-    names = [v for v, da in ds.data_vars.items() if SERIES_DIM in da.dims]
-    if not names or SERIES_DIM not in ds.dims:
-        return None
-    out = ds[names]
     out = out.assign(sample_time=out[SERIES_DIM].reset_coords(drop=True).variable).drop_vars(SERIES_DIM)
     out = out.drop_vars([c for c in out.coords if c not in ("probe", "gauge")])
-    return out
+    return out.chunk({SERIES_DIM: -1})
 
 
 def _pad(ds: xr.Dataset, n: int) -> xr.Dataset:
