@@ -189,6 +189,7 @@ def finished(path: str) -> bool:
 
 
 REFUSED = "refused"  # the member's config was refused before any compute (no sim.nc): status "refused"
+REFUSED_FILE = "refused.txt"  # in the member's folder: the refusal's message, so that a later collect knows it
 
 
 def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -> str:
@@ -198,11 +199,17 @@ def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -
     from sphframe.cli import compose_config
     from sphframe.registry import ConfigError
 
+    refusal = os.path.join(out_dir, REFUSED_FILE)
     try:
         runner.run(compose_config(overrides), out_dir, log=lambda s: None, replace_unfinished=True)
+        if os.path.exists(refusal):
+            os.remove(refusal)
         return ""
     except ConfigError as err:
         log(f"  refused: {err}")
+        os.makedirs(out_dir, exist_ok=True)
+        with open(refusal, "w") as fh:
+            fh.write(f"{err}\n")
         return f"{REFUSED}: {err}"
     except Exception as err:  # a failing member is a finding: record it, go on
         log(f"  failed: {type(err).__name__}: {err}")
@@ -210,13 +217,16 @@ def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -
 
 
 def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str] | None = None,
-              variants: list[str] | None = None, log: Callable[[str], None] = print) -> xr.Dataset:
-    """Run (or reuse) every member and write study.nc, study.md and pareto.png into ``out``."""
+              variants: list[str] | None = None, log: Callable[[str], None] = print,
+              collect_only: bool = False) -> xr.Dataset:
+    """Run (or reuse) every member and write study.nc, study.md and pareto.png into ``out``.
+    ``collect_only``: run no member, only gather those already in ``out`` (to redraw the tables and
+    the figure after a change to them, without running the failed members again)."""
     chosen = [SCENES[s] for s in (scenes or [s for s in SCENES if SCENES[s].in_quick or not quick])]
     variants = variants or list(VARIANTS)
     failures: dict[tuple[str, str, float], str] = {}
     t0 = time.perf_counter()
-    for scene in chosen:
+    for scene in [] if collect_only else chosen:
         for variant in variants:
             if not applies(scene, variant):
                 continue
@@ -231,15 +241,22 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
                 if why:
                     failures[(scene.name, variant, dx)] = why
     refused = {member for member, why in failures.items() if why.startswith(REFUSED)}
+    ran = {}  # with --collect-only, the study time and machine of the run that made the members
+    if collect_only and os.path.exists(os.path.join(out, "study.nc")):
+        with xr.open_dataset(os.path.join(out, "study.nc")) as before:
+            ran = {k: v for k, v in before.attrs.items() if k == "study_seconds" or k.startswith("machine_")}
     ds = collect(out, chosen, variants, quick, refused)
-    ds.attrs["study_seconds"] = time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    ds.attrs["study_seconds"] = elapsed
     ds.attrs.update({f"machine_{k}": v for k, v in machine().items()})
+    ds.attrs.update(ran)
     ds.to_netcdf(os.path.join(out, "study.nc"))
     with open(os.path.join(out, "study.md"), "w") as fh:
         fh.write(markdown(ds))
     pareto_plot(ds, os.path.join(out, "pareto.png"), log)
-    log(f"study: {len(chosen)} scenes x {len(variants)} variants in {ds.attrs['study_seconds']:.0f} s; "
-        f"{len(failures)} members failed; wrote {out}/study.nc, study.md, pareto.png")
+    log(f"study: {len(chosen)} scenes x {len(variants)} variants in {elapsed:.0f} s; "
+        + ("ran none (--collect-only)" if collect_only else f"{len(failures)} members failed")
+        + f"; wrote {out}/study.nc, study.md, pareto.png")
     return ds
 
 
@@ -266,9 +283,10 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
                 if why_not:
                     status[a, b, c] = why_not
                     continue
-                path = os.path.join(member_dir(out, scene.name, variant, h), "sim.nc")
+                folder = member_dir(out, scene.name, variant, h)
+                path = os.path.join(folder, "sim.nc")
                 if not os.path.exists(path):
-                    if (scene.name, variant, h) in refused:
+                    if (scene.name, variant, h) in refused or os.path.exists(os.path.join(folder, REFUSED_FILE)):
                         status[a, b, c] = REFUSED
                     continue
                 with xr.open_dataset(path) as m:
@@ -493,10 +511,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=0, help="numba threads per member (0: all cores)")
     ap.add_argument("--scenes", nargs="*", choices=list(SCENES), help="only these scenes")
     ap.add_argument("--variants", nargs="*", choices=list(VARIANTS), help="only these variants")
+    ap.add_argument("--collect-only", action="store_true",
+                    help="run no member: write study.nc, study.md and pareto.png from the members already in --out")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     ds = run_study(args.out, quick=args.quick, threads=args.threads, scenes=args.scenes, variants=args.variants,
-                   log=lambda s: print(s, file=sys.stderr, flush=True))
+                   log=lambda s: print(s, file=sys.stderr, flush=True), collect_only=args.collect_only)
     print(markdown(ds))
 
 

@@ -96,12 +96,17 @@ def test_a_member_whose_config_is_refused_says_so(tmp_path) -> None:
     Couette's periodic box (L = 1 mm) is shorter than three supports of the wide kernel (h = 2 dx) at
     the study's coarse dx = L/10."""
     scene = study.SCENES["couette"]
-    why = study.run_member(study.member_overrides(scene, "traditional/wide", 1e-4, False, 1),
-                           str(tmp_path / "member"), log=lambda s: None)
+    folder = study.member_dir(str(tmp_path), "couette", "traditional/wide", 1e-4)
+    why = study.run_member(study.member_overrides(scene, "traditional/wide", 1e-4, False, 1), folder,
+                           log=lambda s: None)
     assert why.startswith("refused: ") and "geometry.length = 0.001" in why, why
     ds = study.collect(str(tmp_path), [scene], ["traditional/wide"], refused={("couette", "traditional/wide", 1e-4)})
     assert list(ds.status.values[0, 0]) == ["refused", "not run", "not run"]
     assert "| traditional/wide | refused | not run | not run |" in study.markdown(ds)
+    # a later collect, without the run's own record, reads the refusal from the member's folder
+    later = study.collect(str(tmp_path), [scene], ["traditional/wide"])
+    assert list(later.status.values[0, 0]) == ["refused", "not run", "not run"]
+    assert "geometry.length = 0.001" in open(f"{folder}/{study.REFUSED_FILE}").read()
 
 
 def test_order_is_the_log_log_slope() -> None:
@@ -143,6 +148,21 @@ def test_the_quick_study_names_its_front_and_its_costs(quick) -> None:
     assert ratios["improved/wendland"][0] == "improved" and ratios["+kgc"][0] == "traditional"
     text = study.markdown(ds)
     assert text.count("Pareto front, fastest first") == len(ds.scene)
+
+
+def test_collect_only_runs_nothing_and_gives_the_same_tables(quick, monkeypatch, tmp_path) -> None:
+    """``--collect-only`` rebuilds study.nc, study.md and pareto.png from the members on disk: no member
+    runs, and every status, error and cost is the run's own."""
+    out, ds = quick
+    ran = []
+    monkeypatch.setattr(study, "run_member", lambda *a, **k: ran.append(a) or "")
+    again = study.run_study(str(out), quick=True, log=lambda s: None, collect_only=True)
+    assert ran == []
+    assert (again.status.values == ds.status.values).all()
+    np.testing.assert_array_equal(again.error.values, ds.error.values)
+    np.testing.assert_array_equal(again.wall_seconds.values, ds.wall_seconds.values)
+    assert study.markdown(again) == study.markdown(ds)
+    assert again.attrs["study_seconds"] == ds.attrs["study_seconds"]  # the run's time, not the collect's
 
 
 def test_a_complete_member_is_not_run_again(quick, monkeypatch) -> None:
