@@ -240,12 +240,11 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
                 why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
                 if why:
                     failures[(scene.name, variant, dx)] = why
-    refused = {member for member, why in failures.items() if why.startswith(REFUSED)}
     ran = {}  # with --collect-only, the study time and machine of the run that made the members
     if collect_only and os.path.exists(os.path.join(out, "study.nc")):
         with xr.open_dataset(os.path.join(out, "study.nc")) as before:
             ran = {k: v for k, v in before.attrs.items() if k == "study_seconds" or k.startswith("machine_")}
-    ds = collect(out, chosen, variants, quick, refused)
+    ds = collect(out, chosen, variants, quick)
     elapsed = time.perf_counter() - t0
     ds.attrs["study_seconds"] = elapsed
     ds.attrs.update({f"machine_{k}": v for k, v in machine().items()})
@@ -264,10 +263,9 @@ COSTS = {"wall_seconds": "cost_seconds", "compile_seconds": "cost_compile_second
          "particle_steps_per_s": "cost_particle_steps_per_s", "steps": "cost_steps"}
 
 
-def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool = False,
-            refused: set[tuple[str, str, float]] | frozenset = frozenset()) -> xr.Dataset:
-    """Gather the members' error and cost attributes into one Dataset; the members in ``refused``
-    (scene, variant, dx), whose configs were refused, have the status "refused"."""
+def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool = False) -> xr.Dataset:
+    """Gather the members' error and cost attributes into one Dataset; a member whose config was
+    refused (its folder holds ``REFUSED_FILE`` and no sim.nc) has the status "refused"."""
     levels = max(len(s.quick_dx if quick else s.dx) for s in scenes)
     shape = (len(scenes), len(variants), levels)
     data: dict[str, np.ndarray] = {}
@@ -286,7 +284,7 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
                 folder = member_dir(out, scene.name, variant, h)
                 path = os.path.join(folder, "sim.nc")
                 if not os.path.exists(path):
-                    if (scene.name, variant, h) in refused or os.path.exists(os.path.join(folder, REFUSED_FILE)):
+                    if os.path.exists(os.path.join(folder, REFUSED_FILE)):
                         status[a, b, c] = REFUSED
                     continue
                 with xr.open_dataset(path) as m:

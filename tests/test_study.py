@@ -100,12 +100,10 @@ def test_a_member_whose_config_is_refused_says_so(tmp_path) -> None:
     why = study.run_member(study.member_overrides(scene, "traditional/wide", 1e-4, False, 1), folder,
                            log=lambda s: None)
     assert why.startswith("refused: ") and "geometry.length = 0.001" in why, why
-    ds = study.collect(str(tmp_path), [scene], ["traditional/wide"], refused={("couette", "traditional/wide", 1e-4)})
+    # collect reads the refusal from the member's folder, so a later --collect-only still says so
+    ds = study.collect(str(tmp_path), [scene], ["traditional/wide"])
     assert list(ds.status.values[0, 0]) == ["refused", "not run", "not run"]
     assert "| traditional/wide | refused | not run | not run |" in study.markdown(ds)
-    # a later collect, without the run's own record, reads the refusal from the member's folder
-    later = study.collect(str(tmp_path), [scene], ["traditional/wide"])
-    assert list(later.status.values[0, 0]) == ["refused", "not run", "not run"]
     assert "geometry.length = 0.001" in open(f"{folder}/{study.REFUSED_FILE}").read()
 
 
