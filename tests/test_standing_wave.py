@@ -331,13 +331,21 @@ def test_stress_form_gives_wu_s_viscous_wave(wide_kernel_waves) -> None:
     0.112 in session 41). At the
     scene's h = 1.2 dx the stress form is no better with traditional SPH (error_wave_damping 0.134): it
     needs the wider kernel's neighbours, or KGC's corrected gradient (the test below)."""
-    stress, laminar = wide_kernel_waves["stress"], wide_kernel_waves["laminar"]
+    assert_stress_form_follows_wu(wide_kernel_waves, decay=0.09, damping=0.035, trough=0.10, laminar_damping_factor=3)
+
+
+def assert_stress_form_follows_wu(waves: dict, decay: float, damping: float, trough: float,
+                                  laminar_damping_factor: float) -> None:
+    """The stress form's run of ``waves`` ({viscosity: dataset}) within these bounds of Wu's curve and
+    within 1 % of the viscous period; the Laplacian form's more than 10x off that period and more than
+    ``laminar_damping_factor`` x the stress form's damping error."""
+    stress, laminar = waves["stress"], waves["laminar"]
     assert stress.attrs["error_wave_period_viscous"] < 0.01
-    assert stress.attrs["error_wave_decay_rate"] < 0.09
-    assert stress.attrs["error_wave_damping"] < 0.035
-    assert stress.attrs["error_wave_trough"] < 0.10
+    assert stress.attrs["error_wave_decay_rate"] < decay
+    assert stress.attrs["error_wave_damping"] < damping
+    assert stress.attrs["error_wave_trough"] < trough
     assert laminar.attrs["error_wave_period_viscous"] > 10 * stress.attrs["error_wave_period_viscous"]
-    assert laminar.attrs["error_wave_damping"] > 3 * stress.attrs["error_wave_damping"]
+    assert laminar.attrs["error_wave_damping"] > laminar_damping_factor * stress.attrs["error_wave_damping"]
 
 
 @pytest.fixture(scope="module")
@@ -360,13 +368,7 @@ def test_stress_form_with_kgc_gives_wu_s_wave_at_the_narrow_kernel(improved_wave
     (traditional SPH on the same walls) the same form gave 0.134, and KGC without MLS 0.0395 (session
     42). The Laplacian form with the same method and walls: error_wave_period_viscous 0.128,
     error_wave_damping 0.104, error_wave_trough 0.40."""
-    stress, laminar = improved_waves["stress"], improved_waves["laminar"]
-    assert stress.attrs["error_wave_period_viscous"] < 0.01
-    assert stress.attrs["error_wave_decay_rate"] < 0.12
-    assert stress.attrs["error_wave_damping"] < 0.025
-    assert stress.attrs["error_wave_trough"] < 0.06
-    assert laminar.attrs["error_wave_period_viscous"] > 10 * stress.attrs["error_wave_period_viscous"]
-    assert laminar.attrs["error_wave_damping"] > 4 * stress.attrs["error_wave_damping"]
+    assert_stress_form_follows_wu(improved_waves, decay=0.12, damping=0.025, trough=0.06, laminar_damping_factor=4)
 
 
 def test_gauges_move_no_faster_than_the_wave(short_wave) -> None:
