@@ -198,7 +198,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                 skip_repulsive: bool = False, only_kind: int | None = None,
                 periodic_x: bool = False, record_neighbours: bool = False,
                 use_neighbours: bool = False, wall_load: bool = False,
-                parallel: bool = True) -> tuple[str, list[str], list[str]]:
+                parallel: bool = True, record_walls: bool = False,
+                wall_pairs: bool = False) -> tuple[str, list[str], list[str]]:
     """Source of one neighbour pass; returns (source, extra array args, constant names).
 
     ``periodic_x``: minimum-image pairs across x = xmin and x = xmin + period (constant ``period_x``).
@@ -208,6 +209,11 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     repulsive particles, kind 2, which take no kernel), and their number to ``nbr_count[i]``, and
     returns how many particles have more than ``nbr_max`` (the caller then grows the list and runs the
     pass again: :class:`NeighbourList`).
+    ``record_walls`` (with ``record_neighbours`` and ``only_kind`` 0): the pass records the rows of the
+    wall particles too, for a reading pass whose terms run for them (dynamic walls' continuity), while
+    its own terms still run for the fluid only and leave the walls' fields as they are; a wall
+    particle's row holds its fluid neighbours, or all of them with ``wall_pairs`` (a reading pass with
+    a ``wall_wall`` term).
     ``use_neighbours``: the pass reads its pairs and their F_ij from that list instead of scanning the
     cells and evaluating the kernel (r is then computed only where a snippet reads it); valid while no
     position has changed since the recording pass and no count exceeds ``nbr_max``. Neither is
@@ -222,6 +228,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         raise ValueError("neighbour lists are not available in periodic passes")
     if wall_load and (periodic_x or record_neighbours or use_neighbours):
         raise ValueError("a wall-load pass scans the cells of a geometry that is not periodic")
+    if record_walls and not (record_neighbours and only_kind == 0):
+        raise ValueError("record_walls records the wall rows of a fluid-only recording pass")
     extra, consts = term_arguments(terms)
     if periodic_x:
         consts.append(PERIOD_CONSTANT)
@@ -241,11 +249,15 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         consts += list(WALL_LOAD_AXIS)
         torque = (f"wl_t += (x[j] - wl_ox) * ({acc_ay[0]} - wl_y0) - (y[j] - wl_oy) * ({acc_ax[0]} - wl_x0)\n")
     needs_w = any(t.needs_w for t in terms)
-    wall_wall = any(t.wall_wall for t in terms)
+    wall_wall = wall_pairs if record_walls else any(t.wall_wall for t in terms)
     rep_terms = [t for t in terms if t.on_repulsive]
     terms = [t for t in terms if not t.on_repulsive]
-    all_terms = [t for t in terms if not t.fluid_only]
-    fluid_terms = [t for t in terms if t.fluid_only]
+    # recording the walls' rows, the loop visits every particle and the terms run, as with only_kind 0,
+    # for the fluid only
+    all_terms = [] if record_walls else [t for t in terms if not t.fluid_only]
+    fluid_terms = terms if record_walls else [t for t in terms if t.fluid_only]
+    if record_walls:
+        only_kind = None
 
     block = term_block
     body = []
@@ -262,7 +274,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     body.append("    for i in prange(n):\n")
     if only_kind is not None:
         body.append(f"        if kind[i] != {int(only_kind)}:\n            continue\n")
-    elif not all_terms:
+    elif not all_terms and not record_walls:
         # every term is fluid-only: a wall particle i has nothing to sum, so its neighbours are not visited
         body.append("        if kind[i] != 0:\n")
         for arr in dict.fromkeys(accs.values()):
@@ -340,8 +352,11 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     body.append(block("finish", all_terms, 8))
     if fluid_terms and block("finish", fluid_terms, 12):
         body.append("        if is_fluid_i:\n" + block("finish", fluid_terms, 12))
-    for a, arr in accs.items():
-        body.append(f"        {arr}[i] = {a}\n")
+    if record_walls:  # a wall particle's fields keep their values
+        body.append("        if is_fluid_i:\n" + "".join(f"            {arr}[i] = {a}\n" for a, arr in accs.items()))
+    else:
+        for a, arr in accs.items():
+            body.append(f"        {arr}[i] = {a}\n")
     if record_neighbours:
         body.append("    return overfull\n")
     return pass_header("sphframe.codegen", terms, w_func, dwdr_func, parallel) + "".join(body), extra, consts
@@ -473,14 +488,15 @@ def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
                skip_repulsive: bool = False, only_kind: int | None = None, period_x: float = 0.0,
                record_neighbours: bool = False, use_neighbours: bool = False,
                neighbour_max: int = 0, wall_load: bool = False, pairs_once: bool = False,
-               serial: bool = False) -> NeighbourPass:
+               serial: bool = False, record_walls: bool = False, wall_pairs: bool = False) -> NeighbourPass:
     """Generate, cache and import the loop for ``terms``; compilation happens on first call.
 
     ``skip_repulsive``: neighbours of kind 2 (repulsive wall particles) take no part in the sums;
     ``only_kind``: the loop runs only for particles i of that kind; ``period_x`` > 0: periodic in x
     with that period (the grid must be built with the same period); ``record_neighbours`` /
     ``use_neighbours``: write / read the per-step neighbour list of at most ``neighbour_max``
-    entries per particle; ``wall_load``: the walls' share of the sums and their torque (see :func:`pass_source`);
+    entries per particle (``record_walls``, ``wall_pairs``: the wall particles' rows too, see
+    :func:`pass_source`); ``wall_load``: the walls' share of the sums and their torque (see :func:`pass_source`);
     ``pairs_once``: each pair evaluated once, for both particles (:mod:`sphframe.pairs_once`), where
     the pass is eligible (else the standard pass; ``NeighbourPass.pairs_once`` says which was built);
     ``serial``: the standard pass compiled serial, for a run on one thread (:mod:`sphframe.threads`;
@@ -496,7 +512,8 @@ def build_pass(name: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
         src, extra, consts = pairs_once_source(fname, terms, w_func, dwdr_func)
     else:
         src, extra, consts = pass_source(fname, terms, w_func, dwdr_func, skip_repulsive, only_kind, periodic,
-                                         record_neighbours, use_neighbours, wall_load, parallel=not serial)
+                                         record_neighbours, use_neighbours, wall_load, parallel=not serial,
+                                         record_walls=record_walls, wall_pairs=wall_pairs)
     func = load_generated(src, fname)
     fixed = {PERIOD_CONSTANT: float(period_x)} if periodic else {}
     if wall_load:

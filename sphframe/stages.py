@@ -142,29 +142,56 @@ def add_neighbour_search(sim: "Simulation", g: Graph) -> None:
                 f"{sim.derived.support:.4g} m tile the period, particles sorted by cell"))
 
 
+@dataclass(frozen=True)
+class ListRows:
+    """Which rows a recording pass writes for the force pass to read: the fluid particles' always; the
+    wall particles' too where a force term runs for them (``walls``: dynamic walls integrate
+    continuity), holding their wall neighbours as well where a term sums wall-wall pairs
+    (``wall_pairs``)."""
+
+    walls: bool
+    wall_pairs: bool
+
+    @property
+    def options(self) -> dict[str, bool]:
+        """The recording pass's options (:func:`sphframe.codegen.build_pass`)."""
+        return {"record_walls": self.walls, "wall_pairs": self.wall_pairs}
+
+
+def shared_list_rows(sim: "Simulation", terms: Sequence[Term]) -> ListRows | None:
+    """The rows a recorded list needs for the force pass of ``terms`` to read it; None where it may
+    not (a periodic geometry, whose passes have no list, or ``run.neighbour_list=false``)."""
+    if sim.period_x > 0 or not bool(sim.run_cfg["neighbour_list"]):
+        return None
+    walls = not all(t.fluid_only for t in terms)
+    return ListRows(walls, walls and any(t.wall_wall for t in terms))
+
+
 def add_correction_passes(sim: "Simulation", g: Graph, passes: Passes, terms: list[Term]
                           ) -> tuple[list[Stage], NeighbourList | None, str | None]:
     """The corrections' own neighbour passes (KGC and MLS matrices, the MLS density, ...). Those
     scheduled every N steps (density re-initialisation) go right after the neighbour search; those of
     every step are returned, to run after the wall updates and before the forces. The first fluid-only
-    pass of every step records each particle's neighbours for the force pass, where every force term
-    is fluid-only and the geometry is not periodic; returns (step passes, the list, the recorder)."""
+    pass of every step records each particle's neighbours for the force pass where the geometry is not
+    periodic, the wall particles' too where a force term runs for them (:func:`shared_list_rows`);
+    returns (step passes, the list, the recorder)."""
     st, f, d = sim.state, sim.state.fields, sim.derived
     step_passes: list[Stage] = []
     recorder = None
-    share = sim.period_x <= 0 and all(t.fluid_only for t in terms) and bool(sim.run_cfg["neighbour_list"])
+    rows = shared_list_rows(sim, terms)
     nlist: NeighbourList | None = None
     for corr in sim.corrections.values():
         for cp in corr.passes():
             for name, fill in cp.fields.items():
                 st.add(name, fill=fill)
             recorded: NeighbourList | None = None  # the list this pass records, if it is the recorder
-            if (share and recorder is None and cp.schedule == "step" and cp.every == 1 and cp.only_kind == 0
+            if (rows and recorder is None and cp.schedule == "step" and cp.every == 1 and cp.only_kind == 0
                     and cp.after is None):
                 recorder = cp.name
                 recorded = nlist = NeighbourList(st.n, neighbour_list_size(d.support / d.dx))
             npass = passes.make(cp.name, cp.terms, cp.only_kind, record_neighbours=recorded is not None,
-                                neighbour_max=recorded.stride if recorded else 0)
+                                neighbour_max=recorded.stride if recorded else 0,
+                                **(rows.options if rows and recorded else {}))
             run = passes.bind(npass, recorded.arrays if recorded else None)
             if recorded:
                 recorded.readers = [cp.name, "forces"]
@@ -175,15 +202,22 @@ def add_correction_passes(sim: "Simulation", g: Graph, passes: Passes, terms: li
                           tuple(sorted({w for t in cp.terms for w in t.writes}))
                           + (("rho",) if cp.after is not None else ())
                           + (("neighbour_list",) if recorded else ()),
-                          cp.reason + (f"; records each fluid particle's neighbours and their kernel factors (dW/dr)/r "
+                          cp.reason + (f"; records each {rows_of(rows)}'s neighbours and their kernel factors (dW/dr)/r "
                                        f"(rows of {recorded.stride}, widened when a particle has more) for the force pass"
-                                       if recorded else ""),
+                                       if rows and recorded else ""),
                           schedule=cp.schedule, every=cp.every, terms=cp.terms)
             if cp.schedule == "every":
                 g.add(stage)
             else:
                 step_passes.append(stage)
     return step_passes, nlist, recorder
+
+
+def rows_of(rows: ListRows) -> str:
+    """Whose rows a recording pass writes, in words."""
+    if not rows.walls:
+        return "fluid particle"
+    return "particle" if rows.wall_pairs else "particle (a wall particle's fluid neighbours)"
 
 
 def followed_by(run: Callable[[], Any], after: Callable[[dict[str, Any]], None],
@@ -308,13 +342,14 @@ def add_viscous_stress(sim: "Simulation", g: Graph, passes: Passes, terms: list[
         run = passes.bind(spass, nlist.arrays)
         reason = term.reason + f", over the neighbour list recorded by {recorder!r}"
         reads += ("neighbour_list",)
-    elif sim.period_x <= 0 and all(t.fluid_only for t in terms) and bool(sim.run_cfg["neighbour_list"]):
+    elif (rows := shared_list_rows(sim, terms)) is not None:
         nlist = NeighbourList(st.n, neighbour_list_size(d.support / d.dx))
         nlist.readers = ["viscous_stress", "forces"]
-        spass = passes.make("viscous_stress", [term], 0, record_neighbours=True, neighbour_max=nlist.stride)
+        spass = passes.make("viscous_stress", [term], 0, record_neighbours=True, neighbour_max=nlist.stride,
+                            **rows.options)
         run = recording(sim, passes.bind(spass, nlist.arrays), nlist)
         recorder = "viscous_stress"
-        reason = term.reason + "; records each fluid particle's neighbours for the force pass"
+        reason = term.reason + f"; records each {rows_of(rows)}'s neighbours for the force pass"
     else:
         spass = passes.make("viscous_stress", [term], 0)
         run = passes.bind(spass)

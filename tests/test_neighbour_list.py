@@ -54,10 +54,36 @@ def test_overfull_list_grows_and_keeps_every_pair(config, cell_scan, monkeypatch
         assert np.array_equal(listed[k], cell_scan[1][k]), k
 
 
-def test_no_list_where_the_force_pass_visits_wall_particles(config) -> None:
-    """Traditional SPH: dynamic wall particles integrate continuity, the list (fluid only) is not used."""
+def test_no_list_where_no_pass_scans_the_cells_before_the_forces(config) -> None:
+    """Traditional SPH has no correction pass: nothing records a list, and the force pass scans the
+    cells itself (each pair once, sphframe/pairs_once.py)."""
     sim = Simulation.build(config("scene=dam_break", "run.dx=0.05", "scene.probes=[]"))
     assert sim.neighbour_list is None and "neighbour_list" not in sim.graph.get("forces").reads
+
+
+def test_kgc_with_dynamic_walls_records_the_wall_rows_and_gives_the_cell_scan_numbers(config) -> None:
+    """Traditional SPH + KGC: the dynamic wall particles integrate continuity in the force pass, so the
+    KGC matrix pass, whose terms run for the fluid only, records the wall particles' rows too (their
+    fluid neighbours, the only pairs the force pass sums for them: no term is wall-wall). The run then
+    gives the numbers of the force pass that scans the cells, bit for bit (the same pairs in the same
+    order, the same kernel factors)."""
+    overrides = ("method=traditional", "correction=[kgc]")
+    sim, listed = final_state(config, *overrides)
+    scan_sim, scanned = final_state(config, *overrides, "run.neighbour_list=false")
+    assert sim.neighbour_list is not None and "neighbour_list" in sim.graph.get("forces").reads
+    assert scan_sim.neighbour_list is None
+    assert "a wall particle's fluid neighbours" in sim.graph.get("kgc_matrix").reason
+    for k in FIELDS:
+        assert np.array_equal(listed[k], scanned[k]), k
+    f, nlist = sim.state.fields, sim.neighbour_list
+    wall = f["kind"] != 0
+    rows = nlist.arrays["nbr_list"]
+    near_fluid = 0
+    for i in np.flatnonzero(wall):
+        listed_j = rows[i * nlist.stride:i * nlist.stride + nlist.counts[i]]
+        assert np.all(f["kind"][listed_j] == 0), i
+        near_fluid += listed_j.size > 0
+    assert near_fluid > 50  # the inner wall layers see the water (the positions are those recorded last)
 
 
 def cubic_spline_dwdr_over_r(r: np.ndarray, h: float) -> np.ndarray:
