@@ -202,7 +202,7 @@ def add_correction_passes(sim: "Simulation", g: Graph, passes: Passes, terms: li
                           tuple(sorted({w for t in cp.terms for w in t.writes}))
                           + (("rho",) if cp.after is not None else ())
                           + (("neighbour_list",) if recorded else ()),
-                          cp.reason + (f"; records each {rows_of(rows)}'s neighbours and their kernel factors (dW/dr)/r "
+                          cp.reason + (f"; records {recorded_rows(rows)} and their kernel factors (dW/dr)/r "
                                        f"(rows of {recorded.stride}, widened when a particle has more) for the force pass"
                                        if rows and recorded else ""),
                           schedule=cp.schedule, every=cp.every, terms=cp.terms)
@@ -213,11 +213,11 @@ def add_correction_passes(sim: "Simulation", g: Graph, passes: Passes, terms: li
     return step_passes, nlist, recorder
 
 
-def rows_of(rows: ListRows) -> str:
-    """Whose rows a recording pass writes, in words."""
+def recorded_rows(rows: ListRows) -> str:
+    """The rows a recording pass writes, in words."""
     if not rows.walls:
-        return "fluid particle"
-    return "particle" if rows.wall_pairs else "particle (a wall particle's fluid neighbours)"
+        return "each fluid particle's neighbours"
+    return "each particle's neighbours" + ("" if rows.wall_pairs else " (a wall particle's fluid ones)")
 
 
 def followed_by(run: Callable[[], Any], after: Callable[[dict[str, Any]], None],
@@ -349,7 +349,7 @@ def add_viscous_stress(sim: "Simulation", g: Graph, passes: Passes, terms: list[
                             **rows.options)
         run = recording(sim, passes.bind(spass, nlist.arrays), nlist)
         recorder = "viscous_stress"
-        reason = term.reason + f"; records each {rows_of(rows)}'s neighbours for the force pass"
+        reason = term.reason + f"; records {recorded_rows(rows)} for the force pass"
     else:
         spass = passes.make("viscous_stress", [term], 0)
         run = passes.bind(spass)

@@ -72,7 +72,7 @@ def test_kgc_with_dynamic_walls_records_the_wall_rows_and_gives_the_cell_scan_nu
     scan_sim, scanned = final_state(config, *overrides, "run.neighbour_list=false")
     assert sim.neighbour_list is not None and "neighbour_list" in sim.graph.get("forces").reads
     assert scan_sim.neighbour_list is None
-    assert "a wall particle's fluid neighbours" in sim.graph.get("kgc_matrix").reason
+    assert "records each particle's neighbours (a wall particle's fluid ones)" in sim.graph.get("kgc_matrix").reason
     for k in FIELDS:
         assert np.array_equal(listed[k], scanned[k]), k
     f, nlist = sim.state.fields, sim.neighbour_list
@@ -120,3 +120,29 @@ def test_the_list_holds_every_pair_in_the_support_with_its_kernel_factor(config)
         np.testing.assert_allclose(fac, cubic_spline_dwdr_over_r(r, h), rtol=1e-12, atol=0.0)
         checked += fac.size
     assert checked > 15 * int((kind == 0).sum())
+
+
+def test_stress_form_with_dynamic_walls_reads_the_wall_rows_and_agrees_to_rounding(config) -> None:
+    """Traditional SPH with the stress form (viscosity=stress): the velocity-gradient pass records the
+    rows, the dynamic wall particles' too, and the force pass reads them. On the standing wave the fused
+    force pass over the list rounds one sum differently from the cell scan (each term alone is
+    bit-identical; measured: 2.8e-14 m/s^2 in one fluid particle's a_y after 26 steps, session 44),
+    which LLVM's fused multiply-adds (sphframe/codegen.py, FASTMATH) place by the shape of the code
+    around them. A pair left out would move the fields by orders of magnitude more than the rounding
+    bound asserted here, 1e-12 of each field's largest value."""
+    base = ("scene=standing_wave", "method=traditional", "viscosity=stress", "run.dx=0.005", "run.t_end=0.05",
+            "scene.probes=[]", "run.progress=false", "run.output=false")
+    runs = {}
+    for share in (True, False):
+        sim = Simulation.build(config(*base, f"run.neighbour_list={str(share).lower()}"))
+        sim.run(log=lambda s: None)
+        runs[share] = (sim, {k: sim.state.by_pid(k) for k in FIELDS})
+    sim = runs[True][0]
+    assert "neighbour_list" in sim.graph.get("forces").reads and "neighbour_list" in sim.graph.get("viscous_stress").writes
+    assert runs[False][0].neighbour_list is None
+    kind = sim.state.fields["kind"]
+    assert sim.neighbour_list.counts[kind != 0].max() > 0  # the walls' rows were recorded
+    for k in FIELDS:
+        listed, scanned = runs[True][1][k], runs[False][1][k]
+        scale = np.abs(scanned).max()
+        assert np.abs(listed - scanned).max() <= 1e-12 * scale, k
