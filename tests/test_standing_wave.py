@@ -460,13 +460,15 @@ def fitted_wave(sim, ds) -> tuple[float, float, complex]:
 def test_weakly_viscous_wave_shows_each_method_s_numerical_damping(weak_waves) -> None:
     """At Re = 2000 the physical wave barely decays: the viscous root (Lamb 1932, art. 349; Prosperetti
     1981) gives gamma = 0.094 1/s, within 4 % of Lamb's 2 nu k^2, and the period 0.3587 s. What an SPH
-    wave loses beyond that is the method's numerical damping. Measured (session 34, the fit over the
-    whole 1.3 s):
-    - traditional: gamma = 0.579 1/s, 0.485 beyond the root (Lamb's 2 nu k^2 at Re = 340); period
-      0.3422 s, 4.6 % short;
-    - improved: gamma = 0.320 1/s, 0.226 beyond (Lamb's rate at Re = 610); period 0.3642 s, 1.5 % long.
-    The kinetic energy peaks at 0.86 and 0.98 of the wave's initial energy E0 = rho0 g a^2 W / 4 (linear
-    theory), then decays. Asserted: the kinetic energy stays below 1.2 E0 (the scene's Verlet runs
+    wave loses beyond that is the method's numerical damping. Measured (session 44, from the exactly
+    laid wave; the fit over the whole 1.3 s):
+    - traditional: gamma = 0.518 1/s, 0.424 beyond the root (Lamb's 2 nu k^2 at Re = 380); period
+      0.3408 s, 5.0 % short of the inviscid one;
+    - improved: gamma = 0.322 1/s, 0.228 beyond (Lamb's rate at Re = 610); period 0.3658 s, 1.9 % from
+      the root's (by the asserted |omega / omega_root - 1|): the 2 % bound has little room left.
+    (Session 34, from the staircase start whose first mode stood 3.3 % high: 0.579 and 0.320 1/s,
+    periods 0.3422 and 0.3642 s.) The kinetic energy peaks at 0.83 and 0.94 of the wave's initial energy
+    E0 = rho0 g a^2 W / 4 (linear theory), then decays. Asserted: the kinetic energy stays below 1.2 E0 (the scene's Verlet runs
     reached 7.7-73 E0, see the fixture); both waves decay faster than the physical one; the improved
     method's excess damping is below 0.6 of the traditional one's; its period is within 2 % of the
     root's and closer to it than the traditional one's."""
