@@ -256,8 +256,7 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     # for the fluid only
     all_terms = [] if record_walls else [t for t in terms if not t.fluid_only]
     fluid_terms = terms if record_walls else [t for t in terms if t.fluid_only]
-    if record_walls:
-        only_kind = None
+    loop_kind = None if record_walls else only_kind  # the kind of the particles i the loop visits
 
     block = term_block
     body = []
@@ -272,8 +271,8 @@ def pass_source(fname: str, terms: Sequence[Term], w_func: Any, dwdr_func: Any,
     if record_neighbours:
         body.append("    overfull = 0\n")
     body.append("    for i in prange(n):\n")
-    if only_kind is not None:
-        body.append(f"        if kind[i] != {int(only_kind)}:\n            continue\n")
+    if loop_kind is not None:
+        body.append(f"        if kind[i] != {int(loop_kind)}:\n            continue\n")
     elif not all_terms and not record_walls:
         # every term is fluid-only: a wall particle i has nothing to sum, so its neighbours are not visited
         body.append("        if kind[i] != 0:\n")

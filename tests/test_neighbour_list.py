@@ -146,3 +146,21 @@ def test_stress_form_with_dynamic_walls_reads_the_wall_rows_and_agrees_to_roundi
         listed, scanned = runs[True][1][k], runs[False][1][k]
         scale = np.abs(scanned).max()
         assert np.abs(listed - scanned).max() <= 1e-12 * scale, k
+
+
+def test_wall_rows_are_only_recorded_by_a_fluid_only_recording_pass() -> None:
+    """``record_walls`` adds the wall particles' rows to a pass that records the fluid's (only_kind 0);
+    asked of a pass that records nothing, or of one whose terms run for every kind, it is refused
+    before any source is written."""
+    from plugins.kernels import CubicSpline
+    from sphframe.codegen import pass_source
+    from sphframe.physics import Continuity
+
+    kernel = CubicSpline
+    term = Continuity.term("test")
+    for options in ({"record_neighbours": False, "only_kind": 0}, {"record_neighbours": True, "only_kind": None}):
+        with pytest.raises(ValueError, match="record_walls records the wall rows of a fluid-only recording pass"):
+            pass_source("p", [term], kernel.w_func, kernel.dwdr_func, record_walls=True, **options)
+    source, _, _ = pass_source("p", [term], kernel.w_func, kernel.dwdr_func, only_kind=0, record_neighbours=True,
+                               record_walls=True)
+    assert "if kind[i] != 0:" not in source and "if is_fluid_i:\n            drho[i] = drho_acc" in source
