@@ -25,6 +25,8 @@ BENCH_CASES: dict[str, list[str]] = {
     "dam_break+shepard": DAM + TRAD + ["correction=[shepard]"],
     "dam_break+mls": DAM + TRAD + ["correction=[mls]"],
     "dam_break+kgc": DAM + TRAD + ["correction=[kgc]"],
+    # the force pass scanning the cells again instead of reading the KGC pass's list (before session 44)
+    "dam_break+kgc+cell_scan": DAM + TRAD + ["correction=[kgc]", "run.neighbour_list=false"],
     "dam_break+cdsbt": DAM + TRAD + ["boundary=cdsbt"],
     "dam_break+shifting": DAM + TRAD + ["correction=[shifting]"],
     "dam_break+diffusion": DAM + TRAD + ["correction=[diffusion]"],
