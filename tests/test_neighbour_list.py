@@ -164,3 +164,9 @@ def test_wall_rows_are_only_recorded_by_a_fluid_only_recording_pass() -> None:
     source, _, _ = pass_source("p", [term], kernel.w_func, kernel.dwdr_func, only_kind=0, record_neighbours=True,
                                record_walls=True)
     assert "if kind[i] != 0:" not in source and "if is_fluid_i:\n            drho[i] = drho_acc" in source
+    # a wall particle's row: its fluid neighbours only, unless a reading term is wall-wall (wall_pairs)
+    skip_wall_pairs = "if not is_fluid_i and kind_j != 0:\n"
+    assert skip_wall_pairs in source
+    both, _, _ = pass_source("p", [term], kernel.w_func, kernel.dwdr_func, only_kind=0, record_neighbours=True,
+                             record_walls=True, wall_pairs=True)
+    assert skip_wall_pairs not in both and "if is_fluid_i:\n            drho[i] = drho_acc" in both
