@@ -26,8 +26,10 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import math
 import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -216,12 +218,53 @@ def run_member(overrides: list[str], out_dir: str, log: Callable[[str], None]) -
         return f"{type(err).__name__}: {err}"
 
 
+TIMING_FILE = "timing_rounds.json"  # in a member's folder: the stepping times of its timing rounds
+TIMING_SCRATCH = "timing_round"  # the sub-folder a timing round runs in, removed after it
+
+
+def timing_rounds(folder: str) -> list[dict[str, float]]:
+    """The timing rounds recorded in a member's folder (its ``TIMING_FILE``), oldest first."""
+    path = os.path.join(folder, TIMING_FILE)
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        return list(json.load(fh))
+
+
+def time_member(overrides: list[str], folder: str, log: Callable[[str], None]) -> bool:
+    """Run a complete member again, for its stepping time only: into ``folder/TIMING_SCRATCH``, which is
+    removed afterwards, its cost (seconds, steps, particle-steps per second) appended to the member's
+    ``TIMING_FILE``. The run is deterministic, so it takes the member's steps; returns False where it
+    failed (nothing recorded)."""
+    from sphframe import runner
+    from sphframe.cli import compose_config
+
+    scratch = os.path.join(folder, TIMING_SCRATCH)
+    shutil.rmtree(scratch, ignore_errors=True)
+    try:
+        cost = runner.run(compose_config(overrides), scratch, log=lambda s: None, replace_unfinished=True).cost
+    except Exception as err:  # the member itself completed: a failed rerun only loses a time
+        log(f"  timing round failed: {type(err).__name__}: {err}")
+        return False
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    rounds = timing_rounds(folder) + [{k: float(cost[k]) for k in ("seconds", "steps", "particle_steps_per_s")}]
+    with open(os.path.join(folder, TIMING_FILE), "w") as fh:
+        json.dump(rounds, fh)
+    return True
+
+
 def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str] | None = None,
               variants: list[str] | None = None, log: Callable[[str], None] = print,
-              collect_only: bool = False) -> xr.Dataset:
+              collect_only: bool = False, rounds: int = 1) -> xr.Dataset:
     """Run (or reuse) every member and write study.nc, study.md and pareto.png into ``out``.
     ``collect_only``: run no member, only gather those already in ``out`` (to redraw the tables and
-    the figure after a change to them, without running the failed members again)."""
+    the figure after a change to them, without running the failed members again).
+    ``rounds`` > 1: after every member has run, run each complete member again, round after round,
+    until it has been timed ``rounds`` times (its first run included; rounds already recorded count);
+    its stepping time is then the least of them (:func:`collect`). A round runs every member once, so
+    its times are spread over the whole study's length, and another tenant's load on a shared machine
+    reaches few of one member's rounds."""
     chosen = [SCENES[s] for s in (scenes or [s for s in SCENES if SCENES[s].in_quick or not quick])]
     variants = variants or list(VARIANTS)
     failures: dict[tuple[str, str, float], str] = {}
@@ -240,6 +283,17 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
                 why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
                 if why:
                     failures[(scene.name, variant, dx)] = why
+    for k in range(2, rounds + 1) if not collect_only else []:
+        for scene in chosen:
+            for variant in variants:
+                if not applies(scene, variant):
+                    continue
+                for dx in (scene.quick_dx if quick else scene.dx):
+                    folder = member_dir(out, scene.name, variant, dx)
+                    if not finished(os.path.join(folder, "sim.nc")) or 1 + len(timing_rounds(folder)) >= k:
+                        continue
+                    log(f"{scene.name} {variant} dx={dx:g}: timing round {k} ({time.perf_counter() - t0:.0f} s into the study)")
+                    time_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
     ran = {}  # with --collect-only, the study time and machine of the run that made the members
     if collect_only and os.path.exists(os.path.join(out, "study.nc")):
         with xr.open_dataset(os.path.join(out, "study.nc")) as before:
@@ -299,6 +353,10 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
                     if key in COSTS.values():
                         name = next(k for k, v in COSTS.items() if v == key)
                         data.setdefault(name, np.full(shape, np.nan))[a, b, c] = float(value)
+                timed = data.setdefault("timing_rounds", np.full(shape, np.nan))
+                timed[a, b, c] = 1
+                if status[a, b, c] == "complete":
+                    least_time(data, (a, b, c), timing_rounds(folder))
     dims = ("scene", "variant", "level")
     ds = xr.Dataset(coords={"scene": [s.name for s in scenes], "variant": variants, "level": np.arange(levels)})
     ds["dx"] = (("scene", "level"), dx, {"units": "m", "long_name": "particle spacing"})
@@ -306,6 +364,9 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
     ds["particles"] = (dims, particles, {"long_name": "fluid + wall particles"})
     for key, arr in data.items():
         ds[key] = (dims, arr, {"long_name": definitions.get(key, key)})
+    if "timing_rounds" in ds:
+        ds["timing_rounds"].attrs["long_name"] = ("runs of the member timed; wall_seconds and particle_steps_per_s "
+                                                 "are its least stepping time's")
     ds["headline"] = (("scene",), [s.metric for s in scenes])
     err = np.full(shape, np.nan)
     for a, scene in enumerate(scenes):
@@ -320,6 +381,18 @@ def collect(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
                                                               "against log(dx), least squares"})
     ds.attrs["variants"] = "; ".join(f"{k}: {' '.join(v)}" for k, v in VARIANTS.items() if k in variants)
     return ds
+
+
+def least_time(data: dict[str, np.ndarray], at: tuple[int, int, int], rounds: list[dict[str, float]]) -> None:
+    """A member's cost from the least stepping time over its first run and its timing ``rounds`` (those
+    that took its steps), and how many runs that was (``timing_rounds``)."""
+    steps = data["steps"][at] if "steps" in data else math.nan
+    same = [r for r in rounds if r["steps"] == steps]
+    data["timing_rounds"][at] = 1 + len(same)
+    for r in same:
+        if r["seconds"] < data["wall_seconds"][at]:
+            data["wall_seconds"][at] = r["seconds"]
+            data["particle_steps_per_s"][at] = r["particle_steps_per_s"]
 
 
 def convergence_order(dx: np.ndarray, err: np.ndarray) -> float:
@@ -394,6 +467,11 @@ def markdown(ds: xr.Dataset) -> str:
     out = ["# Accuracy against cost\n"]
     if "machine_cpu" in ds.attrs:
         out.append(f"\nWall times measured on {ds.attrs['machine_cpu']}, {ds.attrs['machine_cores']} cores.\n")
+    if "timing_rounds" in ds and np.nanmax(ds.timing_rounds.values, initial=1) > 1:
+        timed = ds.timing_rounds.values[ds.status.values == "complete"]
+        least, most = int(np.nanmin(timed)), int(np.nanmax(timed))
+        out.append(f"\nEach time is the least of the member's {least if least == most else f'{least}-{most}'} "
+                   "timed runs, round after round (`--rounds`).\n")
     for scene in ds.scene.values:
         s = ds.sel(scene=scene)
         levels = [int(k) for k in s.level.values if np.isfinite(s.dx.sel(level=k))]
@@ -511,10 +589,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--variants", nargs="*", choices=list(VARIANTS), help="only these variants")
     ap.add_argument("--collect-only", action="store_true",
                     help="run no member: write study.nc, study.md and pareto.png from the members already in --out")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="time each complete member this many times, round after round, and keep its least "
+                         "stepping time (default 1: the member's own run)")
     args = ap.parse_args(argv)
+    if args.rounds < 1:
+        ap.error(f"--rounds = {args.rounds}; allowed: 1 or more")
     os.makedirs(args.out, exist_ok=True)
     ds = run_study(args.out, quick=args.quick, threads=args.threads, scenes=args.scenes, variants=args.variants,
-                   log=lambda s: print(s, file=sys.stderr, flush=True), collect_only=args.collect_only)
+                   log=lambda s: print(s, file=sys.stderr, flush=True), collect_only=args.collect_only,
+                   rounds=args.rounds)
     print(markdown(ds))
 
 

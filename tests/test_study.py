@@ -199,3 +199,39 @@ def test_pareto_axes_are_labelled_in_plain_numbers_at_1_2_3_5() -> None:
         ["0.1", "0.2", "0.3", "", "0.5", "", "1", "20", "30", ""]
     assert ax.xaxis.get_major_formatter()(100.0, 0) == "100"
     plt.close(fig)
+
+
+def test_timing_rounds_keep_each_member_s_least_time(tmp_path, monkeypatch) -> None:
+    """``--rounds 2``: after the members ran, each complete one runs once more in a scratch folder (then
+    removed) for its time only. The rerun takes the member's steps (the run is deterministic), the table's
+    time is the least of the two, the errors are the member's own, and a study run again with the same
+    rounds times nothing more."""
+    import json
+    import os
+
+    ds = study.run_study(str(tmp_path), quick=True, scenes=["still_tank"], variants=["traditional"],
+                         log=lambda s: None, rounds=2)
+    level = {"scene": "still_tank", "variant": "traditional"}
+    for k, dx in enumerate(study.SCENES["still_tank"].quick_dx):
+        folder = study.member_dir(str(tmp_path), "still_tank", "traditional", dx)
+        assert not os.path.exists(os.path.join(folder, study.TIMING_SCRATCH))
+        with xr.open_dataset(os.path.join(folder, "sim.nc")) as member:
+            first, steps = float(member.attrs["cost_seconds"]), float(member.attrs["cost_steps"])
+            error = float(member.attrs["error_hydrostatic_rms"])
+        with open(os.path.join(folder, study.TIMING_FILE)) as fh:
+            (again,) = json.load(fh)
+        assert again["steps"] == steps
+        cell = ds.sel(level=k, **level)
+        assert float(cell.timing_rounds) == 2
+        assert float(cell.wall_seconds) == min(first, again["seconds"])
+        assert float(cell.error) == error
+    assert "least of the member's 2 timed runs" in study.markdown(ds)
+
+    def no_more(*args, **kwargs):
+        raise AssertionError("a member already timed twice was timed again")
+
+    monkeypatch.setattr(study, "time_member", no_more)
+    study.run_study(str(tmp_path), quick=True, scenes=["still_tank"], variants=["traditional"],
+                    log=lambda s: None, rounds=2)
+    with pytest.raises(SystemExit):
+        study.main(["accuracy", "--out", str(tmp_path), "--rounds", "0"])
