@@ -33,7 +33,7 @@ import shutil
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import xarray as xr
@@ -254,6 +254,16 @@ def time_member(overrides: list[str], folder: str, log: Callable[[str], None]) -
     return True
 
 
+def study_members(out: str, scenes: list[StudyScene], variants: list[str], quick: bool
+                  ) -> Iterator[tuple[StudyScene, str, float, str]]:
+    """(scene, variant, dx, member folder) of every member that applies, in the study's order."""
+    for scene in scenes:
+        for variant in variants:
+            if applies(scene, variant):
+                for dx in (scene.quick_dx if quick else scene.dx):
+                    yield scene, variant, dx, member_dir(out, scene.name, variant, dx)
+
+
 def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str] | None = None,
               variants: list[str] | None = None, log: Callable[[str], None] = print,
               collect_only: bool = False, rounds: int = 1) -> xr.Dataset:
@@ -269,31 +279,21 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
     variants = variants or list(VARIANTS)
     failures: dict[tuple[str, str, float], str] = {}
     t0 = time.perf_counter()
-    for scene in [] if collect_only else chosen:
-        for variant in variants:
-            if not applies(scene, variant):
+    members = [] if collect_only else list(study_members(out, chosen, variants, quick))
+    for scene, variant, dx, folder in members:
+        if finished(os.path.join(folder, "sim.nc")):
+            log(f"{scene.name} {variant} dx={dx:g}: already complete")
+            continue
+        log(f"{scene.name} {variant} dx={dx:g}: running ({time.perf_counter() - t0:.0f} s into the study)")
+        why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
+        if why:
+            failures[(scene.name, variant, dx)] = why
+    for k in range(2, rounds + 1):
+        for scene, variant, dx, folder in members:
+            if not finished(os.path.join(folder, "sim.nc")) or 1 + len(timing_rounds(folder)) >= k:
                 continue
-            for dx in (scene.quick_dx if quick else scene.dx):
-                folder = member_dir(out, scene.name, variant, dx)
-                path = os.path.join(folder, "sim.nc")
-                if finished(path):
-                    log(f"{scene.name} {variant} dx={dx:g}: already complete")
-                    continue
-                log(f"{scene.name} {variant} dx={dx:g}: running ({time.perf_counter() - t0:.0f} s into the study)")
-                why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
-                if why:
-                    failures[(scene.name, variant, dx)] = why
-    for k in range(2, rounds + 1) if not collect_only else []:
-        for scene in chosen:
-            for variant in variants:
-                if not applies(scene, variant):
-                    continue
-                for dx in (scene.quick_dx if quick else scene.dx):
-                    folder = member_dir(out, scene.name, variant, dx)
-                    if not finished(os.path.join(folder, "sim.nc")) or 1 + len(timing_rounds(folder)) >= k:
-                        continue
-                    log(f"{scene.name} {variant} dx={dx:g}: timing round {k} ({time.perf_counter() - t0:.0f} s into the study)")
-                    time_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
+            log(f"{scene.name} {variant} dx={dx:g}: timing round {k} ({time.perf_counter() - t0:.0f} s into the study)")
+            time_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
     ran = {}  # with --collect-only, the study time and machine of the run that made the members
     if collect_only and os.path.exists(os.path.join(out, "study.nc")):
         with xr.open_dataset(os.path.join(out, "study.nc")) as before:
