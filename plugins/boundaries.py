@@ -333,6 +333,16 @@ class CoupledDynamicBoundary(Boundary):
     not stop the pairing of the first fluid row (case 1 at 0.3 rad, dx = 5 mm: 920 pairs closer than
     0.05 dx at t = 4.6 s against 1 384 with the radial profile; docs/stability.md), so the
     paper's radial profile stays the default.
+
+    ``spacing`` = 0.5 with ``cutoff`` = 0.5 is the radial force on a wall line without corrugation
+    (session 45): a particle sliding along the wall at the first row's rest distance dx/2 is out of
+    every repulsive particle's reach wherever it is, where with one repulsive particle per dx and r_c
+    = 0.707 dx it passes within reach of each in turn. On the Re = 20 standing wave (traditional,
+    dx = 2.5 mm) Wu et al.'s first trough is then missed by 0.080 instead of 0.924 (docs/validation.md,
+    the walls' drag on the wave). The default keeps one repulsive particle per dx, the spacing the
+    paper's particle counts fit (docs/REFERENCE.md section 1), and the sturdier wall: with the cut-off
+    at dx/2 the improved method lost the long dam break at a/50 to a spray particle off the roof (0.69
+    rho0 at t = 0.966 s), which the default holds (docs/stability.md).
     """
 
     # The dummies' pressure is interpolated from the fluid, not set by a density the fluid's motion

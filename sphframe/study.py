@@ -58,6 +58,7 @@ VARIANTS: dict[str, list[str]] = {
     "traditional/stress": ["method=traditional", "viscosity=stress"],
     "traditional/wide_stress": ["method=traditional", "viscosity=stress", "kernel.h_factor=2"],
     "improved/normal_wall": ["method=improved", "boundary.profile=normal"],
+    "improved/smooth_wall": ["method=improved", "boundary.spacing=0.5", "boundary.cutoff=0.5"],
     "improved/stress": ["method=improved", "viscosity=stress", "boundary.profile=normal"],
     "improved/wide": ["method=improved", "kernel.h_factor=2", "boundary.profile=normal"],
     "improved/wide_stress": ["method=improved", "viscosity=stress", "kernel.h_factor=2", "boundary.profile=normal"],
@@ -67,7 +68,8 @@ VARIANTS: dict[str, list[str]] = {
 # viscous term, so that the table tells the form from the width. They run where the stress form does.
 # The improved stress variants take the cdsbt wall's normal repulsive profile, which does not drag a
 # wave that slides along the wall as the paper's radial one does (docs/validation.md, the walls' drag on
-# the wave); improved/normal_wall is that wall alone, in every scene.
+# the wave); improved/normal_wall is that wall alone, in every scene, and improved/smooth_wall the paper's
+# radial force on a wall line without the corrugation (repulsive particles dx/2 apart, cut-off dx/2).
 VISCOUS_FORM_PARTNERS = ("traditional/wide", "improved/wide")
 
 

@@ -254,14 +254,21 @@ def test_first_trough_is_wu_s(short_wave) -> None:
 @pytest.fixture(scope="module")
 def cdsbt_waves(tmp_path_factory):
     """The short run with the paper's wall, boundary = cdsbt (dummies with interpolated pressure and a
-    repulsive force on the wall line), traditional otherwise, once with the repulsive force's radial
-    profile (the paper's, the default) and once with its normal profile: {profile: dataset}. About
-    5 s each on one thread after the first compile (session 41)."""
+    repulsive force on the wall line), traditional otherwise: with the repulsive force's radial profile
+    (the paper's, the default), with its normal profile, and with the radial profile on repulsive
+    particles half a dx apart, their cut-off at the first row's rest distance dx/2 (``smooth``):
+    {name: dataset}. About 5 s each on one thread after the first compile (session 41)."""
     from conftest import run_scene
 
-    return {profile: run_scene(tmp_path_factory.mktemp(f"wave_{profile}"), "scene=standing_wave", "run.t_end=0.7",
-                               "boundary=cdsbt", f"boundary.profile={profile}")[1]
-            for profile in ("radial", "normal")}
+    walls = {"radial": ["boundary.profile=radial"], "normal": ["boundary.profile=normal"],
+             "smooth": ["boundary.profile=radial", *SMOOTH_RADIAL_WALL]}
+    return {name: run_scene(tmp_path_factory.mktemp(f"wave_{name}"), "scene=standing_wave", "run.t_end=0.7",
+                            "boundary=cdsbt", *overrides)[1]
+            for name, overrides in walls.items()}
+
+
+# the paper's radial repulsive force on a wall line without corrugation (docs/validation.md)
+SMOOTH_RADIAL_WALL = ("boundary.spacing=0.5", "boundary.cutoff=0.5")
 
 
 def fitted_decay_rate(ds) -> float:
@@ -296,6 +303,20 @@ def test_paper_wall_reaches_wu_s_first_trough(cdsbt_waves) -> None:
     dragging."""
     ds = cdsbt_waves["radial"]
     assert ds.attrs["error_wave_trough"] < 0.1
+
+
+def test_paper_force_on_a_smooth_wall_line_reaches_wu_s_first_trough(cdsbt_waves) -> None:
+    """The paper's radial repulsive force without the corrugation: repulsive particles dx/2 apart on the
+    wall line and the cut-off r_c = dx/2, the rest distance of the first fluid row, so a particle
+    sliding along the wall at rest distance is out of every repulsive particle's reach wherever it is
+    (with r_c = 0.707 dx and one particle per dx it passes within reach of each in turn, the strict
+    expected failure above). Against Wu, Eatock Taylor & Greaves 2001 (Re = 20): error_wave_trough
+    measured 0.080, gamma 5.22 1/s against the root's 5.66, the fitted period 0.001 from linear theory
+    (session 45; the corrugated wall 0.924, 12.3 1/s and 0.316). Some drag is left: the walls that add
+    none (normal profile) decay at 3.9 1/s, and the corrugated one at twice the root's rate."""
+    smooth, corrugated, no_drag = (fitted_decay_rate(cdsbt_waves[k]) for k in ("smooth", "radial", "normal"))
+    assert cdsbt_waves["smooth"].attrs["error_wave_trough"] < 0.1
+    assert no_drag < smooth < 0.5 * corrugated
 
 
 @pytest.fixture(scope="module")
