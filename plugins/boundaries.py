@@ -342,7 +342,8 @@ class CoupledDynamicBoundary(Boundary):
     the walls' drag on the wave). The default keeps one repulsive particle per dx, the spacing the
     paper's particle counts fit (docs/REFERENCE.md section 1), and the sturdier wall: with the cut-off
     at dx/2 the improved method lost the long dam break at a/50 to a spray particle off the roof (0.69
-    rho0 at t = 0.966 s), which the default holds (docs/stability.md).
+    rho0 at t = 0.966 s), which the default holds; with ``approach_gain`` = 40 it held all five long
+    stability cases, one run each (docs/stability.md).
     """
 
     # The dummies' pressure is interpolated from the fluid, not set by a density the fluid's motion
