@@ -290,9 +290,10 @@ def run_study(out: str, quick: bool = False, threads: int = 0, scenes: list[str]
         why = run_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
         if why:
             failures[(scene.name, variant, dx)] = why
+    complete = [m for m in members if rounds > 1 and finished(os.path.join(m[3], "sim.nc"))]  # a round changes none
     for k in range(2, rounds + 1):
-        for scene, variant, dx, folder in members:
-            if not finished(os.path.join(folder, "sim.nc")) or 1 + len(timing_rounds(folder)) >= k:
+        for scene, variant, dx, folder in complete:
+            if 1 + len(timing_rounds(folder)) >= k:
                 continue
             log(f"{scene.name} {variant} dx={dx:g}: timing round {k} ({time.perf_counter() - t0:.0f} s into the study)")
             time_member(member_overrides(scene, variant, dx, quick, threads), folder, log)
