@@ -343,7 +343,10 @@ class CoupledDynamicBoundary(Boundary):
     paper's particle counts fit (docs/REFERENCE.md section 1), and the sturdier wall: with the cut-off
     at dx/2 the improved method lost the long dam break at a/50 to a spray particle off the roof (0.69
     rho0 at t = 0.966 s), which the default holds; with ``approach_gain`` = 40 it held all five long
-    stability cases, one run each (docs/stability.md).
+    stability cases, one run each, and lost 5 of the 15 runs of the spread of time steps and dx to
+    spray particles (session 46; the default wall lost 6 of the 10 tried; docs/stability.md). At rest
+    nothing holds the water along the smooth line: the columns next to the side walls climb and the
+    still tank's pressure error grows to 1.3-2.3 % in 1.5 s (docs/validation.md).
     """
 
     # The dummies' pressure is interpolated from the fluid, not set by a density the fluid's motion

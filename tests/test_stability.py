@@ -233,9 +233,22 @@ LONG_METHODS["improved_diffusion"] = ["method=improved", "correction=[kgc,mls,di
 # the symplectic integrator (two force evaluations per step, plugins/integrators.py) with either method, since session 26
 LONG_METHODS["traditional_symplectic"] = ["method=traditional", "integrator=symplectic"]
 LONG_METHODS["improved_symplectic"] = ["method=improved", "integrator=symplectic"]
-# the same run as test_shifting_preset_holds_the_spread_...[case1_theta0.3-cfl0.2], which asserts more of it
+# the paper's radial repulsive force on a wall line without corrugation (repulsive particles dx/2 apart,
+# cut-off dx/2; docs/validation.md, the walls' drag on the wave) with twice the approach gain, since
+# session 46. Measured (one run each, one thread): all five stable in session 45; with beta = 20 the dam
+# break stops (a spray particle off the roof at 0.69 rho0, t = 0.966 s). Case 1 at 0.3 rad held at the
+# suite's cfl 0.2 twice but stopped in 4 of the 7 other settings of the spread below, and the dam break
+# at a/60 stopped as at a/50 with beta = 20 (session 46, docs/stability.md), so the smooth line stays an
+# option for gentle flows along the walls, not a preset.
+SMOOTH_WALL = ["boundary.spacing=0.5", "boundary.cutoff=0.5"]
+LONG_METHODS["improved_smooth_wall"] = ["method=improved", *SMOOTH_WALL, "boundary.approach_gain=40"]
+# the shifting preset on the smooth line (its own approach gain, 20): the preset's sturdiness with the smooth
+# line's wave (session 46: all five long cases and the fourteen runs of the spread stable, at most 14 pairs)
+LONG_METHODS["improved_shifting_smooth_wall"] = ["method=improved_shifting", *SMOOTH_WALL]
+# the same runs as test_shifting_preset_holds_the_spread_...[case1_theta0.3-cfl0.2-*], which asserts more of them
 LONG_RUNS = [(case, method) for case in LONG for method in LONG_METHODS
-             if (case, method) != ("case1_theta0.3", "improved_shifting")]
+             if (case, method) not in {("case1_theta0.3", "improved_shifting"),
+                                       ("case1_theta0.3", "improved_shifting_smooth_wall")}]
 
 
 @pytest.mark.slow
@@ -267,20 +280,28 @@ def spread_overrides(case: str, setting: str) -> list[str]:
     return [o for o in LONG[case] if not o.startswith("run.dx=")] + [f"run.dx={RESOLUTIONS[case][setting]}"]
 
 
+SHIFTING_WALLS = {"default_wall": [], "smooth_wall": SMOOTH_WALL}
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("wall", list(SHIFTING_WALLS))
 @pytest.mark.parametrize("case, setting", SHIFTING_SPREAD)
-def test_shifting_preset_holds_the_spread_of_time_steps_and_resolutions(tmp_path, case: str, setting: str) -> None:
+def test_shifting_preset_holds_the_spread_of_time_steps_and_resolutions(tmp_path, case: str, setting: str,
+                                                                        wall: str) -> None:
     """method=improved_shifting (the preset plus particle shifting, Lind et al. 2012, Skillen et al. 2013,
     and the spray density floor) keeps the KGC-corrected continuity equation's particles from pairing at
     the walls and its drops inside the density band: case 1 rolled to 0.3 rad (4.6 s) and the dam break
     at a/50 (2.5 s) stable by every criterion of the suite at every setting of SHIFTING_SPREAD.
     Measured in session 23, one run each, one thread: all 14 stable, density 0.82-1.22 rho0, pairs
     closer than 0.05 dx at most 11 in any frame, against 119-1 384 for case 1 without shifting and 5-17
-    with the plain equation (docs/stability.md). Asserted: stable, and fewer than 30 pairs in every frame, the bound the plain
-    equation's pairing test uses."""
+    with the plain equation (docs/stability.md). On the smooth wall line (``wall`` smooth_wall:
+    repulsive particles dx/2 apart, cut-off dx/2), where the improved preset with twice the approach
+    gain stopped 5 of these 14 runs on spray particles, measured in session 46 the same way: all 14
+    stable, density 0.84-1.25 rho0, at most 14 pairs. Asserted: stable, and fewer than 30 pairs in
+    every frame, the bound the plain equation's pairing test uses."""
     from sphframe.pairing import pairing_series
 
-    ds, sim = run_case(tmp_path, spread_overrides(case, setting) + ["method=improved_shifting"])
+    ds, sim = run_case(tmp_path, spread_overrides(case, setting) + ["method=improved_shifting"] + SHIFTING_WALLS[wall])
     assert_stable(ds, sim)
     assert pairing_series(ds, 0.05).values.max() < 30
 
