@@ -20,6 +20,10 @@ if os.environ.get("PYTEST_XDIST_WORKER") and not os.environ.get(THREADS_ENV, "")
 DATA = Path(__file__).parent / "data"
 REFERENCE_DATA = Path(__file__).parent.parent / "plugins" / "data"  # validation references, cited in its README
 
+# the cdsbt wall's radial repulsive force on a wall line without corrugation: repulsive particles dx/2
+# apart, cut-off at the first row's rest distance dx/2 (docs/validation.md, the walls' drag on the wave)
+SMOOTH_WALL = ("boundary.spacing=0.5", "boundary.cutoff=0.5")
+
 
 def make_config(*overrides: str) -> dict[str, Any]:
     """The resolved config for ``overrides``, as plain containers (what the runner receives).

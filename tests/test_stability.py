@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import SMOOTH_WALL
 from sphframe.lattice import outward_normals
 
 BAND = 0.3
@@ -240,7 +241,6 @@ LONG_METHODS["improved_symplectic"] = ["method=improved", "integrator=symplectic
 # suite's cfl 0.2 twice but stopped in 4 of the 7 other settings of the spread below, and the dam break
 # at a/60 stopped as at a/50 with beta = 20 (session 46, docs/stability.md), so the smooth line stays an
 # option for gentle flows along the walls, not a preset.
-SMOOTH_WALL = ["boundary.spacing=0.5", "boundary.cutoff=0.5"]
 LONG_METHODS["improved_smooth_wall"] = ["method=improved", *SMOOTH_WALL, "boundary.approach_gain=40"]
 # the shifting preset on the smooth line (its own approach gain, 20): the preset's sturdiness with the smooth
 # line's wave (session 46: all five long cases and the fourteen runs of the spread stable, at most 14 pairs)
@@ -280,7 +280,7 @@ def spread_overrides(case: str, setting: str) -> list[str]:
     return [o for o in LONG[case] if not o.startswith("run.dx=")] + [f"run.dx={RESOLUTIONS[case][setting]}"]
 
 
-SHIFTING_WALLS = {"default_wall": [], "smooth_wall": SMOOTH_WALL}
+SHIFTING_WALLS = {"default_wall": [], "smooth_wall": list(SMOOTH_WALL)}
 
 
 @pytest.mark.slow

@@ -258,17 +258,14 @@ def cdsbt_waves(tmp_path_factory):
     (the paper's, the default), with its normal profile, and with the radial profile on repulsive
     particles half a dx apart, their cut-off at the first row's rest distance dx/2 (``smooth``):
     {name: dataset}. About 5 s each on one thread after the first compile (session 41)."""
-    from conftest import run_scene
+    from conftest import SMOOTH_WALL, run_scene
 
     walls = {"radial": ["boundary.profile=radial"], "normal": ["boundary.profile=normal"],
-             "smooth": ["boundary.profile=radial", *SMOOTH_RADIAL_WALL]}
+             "smooth": ["boundary.profile=radial", *SMOOTH_WALL]}
     return {name: run_scene(tmp_path_factory.mktemp(f"wave_{name}"), "scene=standing_wave", "run.t_end=0.7",
                             "boundary=cdsbt", *overrides)[1]
             for name, overrides in walls.items()}
 
-
-# the paper's radial repulsive force on a wall line without corrugation (docs/validation.md)
-SMOOTH_RADIAL_WALL = ("boundary.spacing=0.5", "boundary.cutoff=0.5")
 
 
 def fitted_decay_rate(ds) -> float:
