@@ -78,6 +78,21 @@ class Excitation(Plugin):
     def max_angle(self) -> float:
         return 0.0
 
+    def peak_rates(self) -> tuple[float, float]:
+        """(largest |theta_dot| in rad/s, largest translation speed in m/s) the motion reaches; a wall
+        point at distance R from the roll axis moves at most |theta_dot| R + |d_dot| (configure's c0)."""
+        return (0.0, 0.0)
+
+
+def _peak_rate(amp: float, period: float, ramp: float) -> float:
+    """Largest |q_dot| of :func:`_ramped_sine`: A w once ramped up, and during a (1 - cos) ramp the
+    largest of its rate sampled at 2001 instants over the ramp (f' A sin + f A w cos can exceed A w
+    for a ramp shorter than about a period)."""
+    peak = amp * 2 * math.pi / period
+    if ramp > 0:
+        peak = max(peak, max(abs(_ramped_sine(t, amp, period, ramp)[1]) for t in np.linspace(0.0, ramp, 2001)))
+    return peak
+
 
 @register
 class NoExcitation(Excitation):
@@ -139,6 +154,9 @@ class Roll(Excitation):
     def max_angle(self) -> float:
         return self.p["theta0"]
 
+    def peak_rates(self) -> tuple[float, float]:
+        return (_peak_rate(self.p["theta0"], self.p["period"], self.p["ramp_time"]), 0.0)
+
 
 class Translation(Excitation):
     """Sinusoidal translation along one axis: d(t) = A sin(2 pi t / T), with an optional ramp."""
@@ -167,6 +185,9 @@ class Translation(Excitation):
 
     def reach(self) -> float:
         return self.p["amplitude"]
+
+    def peak_rates(self) -> tuple[float, float]:
+        return (0.0, _peak_rate(self.p["amplitude"], self.p["period"], self.p["ramp_time"]))
 
 
 @register
@@ -256,3 +277,7 @@ class Table(Excitation):
 
     def reach(self) -> float:
         return 0.0 if self.p["quantity"] == "angle" else float(np.abs(self.values).max())
+
+    def peak_rates(self) -> tuple[float, float]:
+        rate = float(np.abs(self.rates).max())
+        return (rate, 0.0) if self.p["quantity"] == "angle" else (0.0, rate)

@@ -86,6 +86,10 @@ class Integrator(Plugin):
         """The integrator's own state besides the particle fields (saved in checkpoints)."""
         return {}
 
+    def largest_step(self, h: float, c0: float, nu: float) -> float:
+        """A bound above every time step the run can take (s); inf where none is known."""
+        return math.inf
+
     def start_levels(self, f: dict) -> None:
         """Every level in ``fields`` a copy of the field it starts as (a start from the lattice, and the
         clock's start after a relaxed start)."""
@@ -106,6 +110,17 @@ class AdaptiveStep(Integrator):
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
         return {"vmax2": self.vmax2, "amax2": self.amax2}
+
+    def largest_step(self, h: float, c0: float, nu: float) -> float:
+        """dt_fixed, or min(C_cfl h / c0, C_v h^2 / nu, dt_max): |v|max >= 0 and the force limit only
+        shorten the step of :meth:`next_dt`."""
+        p = self.p
+        if p["dt_fixed"] > 0:
+            return float(p["dt_fixed"])
+        dt = p["cfl"] * h / c0
+        if nu > 0:
+            dt = min(dt, p["viscous_factor"] * h * h / nu)
+        return min(dt, float(p["dt_max"]))
 
     def next_dt(self, h: float, c0: float, nu: float) -> float:
         p = self.p

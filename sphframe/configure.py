@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
@@ -89,7 +90,7 @@ def configure(sim: "Simulation") -> None:
         plate = baffle.plate(poly, dx, key)
         plate.label = plate.label or f"baffle{k}"
         sim.plates.append(plate)
-    depth = geom.height * sim.scene["fill_ratio"] if sim.scene["fill_ratio"] else geom.height
+    depth = geom.height * sim.scene["fill_ratio"]
     width = sim.scene["column_width"] or geom.width
     if sim.scene["column_width"] > geom.width:
         raise ConfigError(f"scene.column_width = {sim.scene['column_width']} is wider than the tank; "
@@ -107,8 +108,10 @@ def configure(sim: "Simulation") -> None:
     check_full_supports(sim, geom)
     place_probes(sim, poly, h, depth)
     g = sim.scene["gravity"]
-    v_ref = sim.fluid["v_max"] or math.sqrt(2.0 * max(g, 1e-12) * depth)
+    wall_speed, moving = wall_peak_speed(sim, poly)
+    v_ref = sim.fluid["v_max"] or max(math.sqrt(2.0 * max(g, 1e-12) * depth), wall_speed)
     c0 = sim.plugins["eos"].sound_speed(v_ref)
+    check_sound_speed(sim, c0, wall_speed, moving)
     rho0 = sim.fluid["rho0"]
     nu = sim.fluid["nu"]
     visc = sim.plugins["viscosity"]
@@ -121,6 +124,48 @@ def configure(sim: "Simulation") -> None:
     reasons = [(v, v.skip_reason(sim)) for v in listed]
     sim.validations = [v for v, why in reasons if not why]
     sim.validations_skipped = {v.name: why for v, why in reasons if why}
+
+
+def wall_peak_speed(sim: "Simulation", poly: np.ndarray) -> tuple[float, str]:
+    """The largest speed a wall reaches (m/s) and what moves it: the excitation's, |theta_dot|max R +
+    |d_dot|max with R the largest distance from the roll axis to the tank's corners (every wall and
+    baffle lies inside them), or a wall sliding along itself (geometry.lid_speed, a Couette wall)."""
+    exc, geom = sim.plugins["excitation"], sim.plugins["geometry"]
+    speeds = [(0.0, "")]
+    if exc.moves:
+        theta_rate, shift_rate = exc.peak_rates()
+        reach = float(np.hypot(*(poly - np.asarray(exc.axis())).T).max())
+        speeds.append((theta_rate * reach + shift_rate, f"excitation {exc.name!r} moves a wall"))
+    if geom.sliding_wall_speed:
+        speeds.append((abs(float(geom.sliding_wall_speed)), f"geometry {geom.name!r} slides a wall"))
+    return max(speeds)
+
+
+# c0 at least this many times the walls' peak speed (wall Mach number 1/3 at most): the bound that
+# eos.c0_factor >= 3 sets between c0 and the scene's largest expected speed
+MIN_SOUND_TO_WALL_SPEED = 3.0
+
+
+def check_sound_speed(sim: "Simulation", c0: float, wall_speed: float, moving: str) -> None:
+    """c0 must be at least MIN_SOUND_TO_WALL_SPEED times the walls' peak speed: a wall near the sound
+    speed compresses the weakly compressible fluid far beyond its 1 % (a density change of about Mach^2,
+    Monaghan 1994). A derived c0 always is (v_ref is at least the walls' peak speed); an explicit
+    ``eos.c0`` or ``fluid.v_max`` can fall short, e.g. when a sweep raises the excitation's frequency."""
+    need = MIN_SOUND_TO_WALL_SPEED * wall_speed
+    if c0 >= need:
+        return
+    eos = sim.plugins["eos"]
+    why = (f"{moving} at up to {wall_speed:.4g} m/s, and c0 = {c0:.4g} m/s is less than "
+           f"{MIN_SOUND_TO_WALL_SPEED:g} times that")
+    if eos.p.get("c0", 0.0) > 0:
+        raise ConfigError(f"eos.c0 = {eos.p['c0']} is too slow: {why}; allowed: eos.c0 >= {need:.4g}, "
+                          f"or eos.c0 = 0 to derive it")
+    if not sim.fluid["v_max"] > 0:
+        raise ConfigError(f"eos = {eos.name!r} gives too slow a sound speed: {why}; allowed: an eos whose c0 "
+                          f"is at least {need:.4g} m/s here")
+    factor = c0 / sim.fluid["v_max"]
+    raise ConfigError(f"fluid.v_max = {sim.fluid['v_max']} is too slow: {why}; allowed: fluid.v_max >= "
+                      f"{need / factor:.4g} (with eos.c0_factor = {factor:g}), or fluid.v_max = 0 to derive it")
 
 
 def check_periodic(sim: "Simulation", dx: float, support: float) -> None:
@@ -211,9 +256,12 @@ def scene_list(sim: "Simulation", block: str, kind: str, default: str, accept: C
     ``accept``; returns (index, config key, plugin)."""
     out = []
     for k, entry in enumerate(sim.scene[block]):
+        key = f"scene.{block}[{k}]"
+        if not isinstance(entry, (str, Mapping)):
+            raise ConfigError(f"{key} = {entry!r} is not an entry of scene.{block}; allowed: a {kind} name, or a "
+                              f"mapping of its parameters with its name (default {default!r})")
         entry = {"name": entry} if isinstance(entry, str) else dict(entry)
         entry.setdefault("name", default)
-        key = f"scene.{block}[{k}]"
         plugin = registry.build(kind, entry, key=key)
         if not accept(plugin):
             raise ConfigError(f"{key}.name = {plugin.name!r} does not belong in scene.{block}; allowed: {allowed}")

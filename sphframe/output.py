@@ -31,6 +31,7 @@ FRAME_VARS = {
     "p": ("Pa", "pressure"),
     "rho": ("kg m-3", "density"),
 }
+FRAME_BYTES_PER_PARTICLE = 4 * len(FRAME_VARS)  # each frame variable is float32 ("f4")
 
 
 ENERGY_SERIES = {

@@ -258,6 +258,11 @@ def describe(selectors: Sequence[str] = ()) -> str:
 def get(kind: str, name: str, key: str | None = None) -> type[Plugin]:
     """Look up a plugin class; unknown names raise with the registered names and the closest match."""
     table = _kind_table(kind)
+    if not isinstance(name, str):
+        raise UnknownPluginError(
+            f"{key or kind} = {name!r} is not a plugin name; allowed: the name of a registered {kind}, one of "
+            f"{', '.join(sorted(table))}"
+        )
     if name not in table:
         raise UnknownPluginError(
             f"{key or kind} = {name!r} is not a registered {kind}; "

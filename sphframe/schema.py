@@ -39,7 +39,7 @@ SCENE_PARAMS = (
 FLUID_PARAMS = (
     Param("rho0", float, 1000.0, "reference density rho0 (kg/m^3)", low=0.0, low_open=True),
     Param("nu", float, 1e-6, "kinematic viscosity nu (m^2/s)", low=0.0),
-    Param("v_max", float, 0.0, "largest expected speed (m/s) for c0; 0 derives sqrt(2 g h_fluid)", low=0.0),
+    Param("v_max", float, 0.0, "largest expected speed (m/s) for c0; 0 derives the larger of sqrt(2 g h_fluid) and the walls' peak speed", low=0.0),
 )
 
 RUN_PARAMS = (
@@ -86,9 +86,6 @@ def check_block(values: dict[str, Any] | None, params: tuple[Param, ...], prefix
     out = {}
     for p in params:
         v = values.get(p.name, p.default)
-        if v is None and p.name == "fill_ratio":
-            out[p.name] = None
-            continue
         out[p.name] = p.check(v, f"{prefix}.{p.name}")
     return out
 
@@ -146,9 +143,11 @@ def memory_estimate(dx: float, fluid_area: float, box_width: float, box_height: 
 
 
 def gigabytes(n: float) -> str:
-    """``n`` bytes as '24.8 GB' or '1 460 GB'."""
+    """``n`` bytes as '24.8 GB', '1 460 GB' or, from a million GB, '4.6e+34 GB'."""
     gb = n / 1e9
-    return f"{gb:.3g} GB" if gb < 1000 else f"{gb:,.0f} GB".replace(",", " ")
+    if 1000 <= gb < 1e6:
+        return f"{gb:,.0f} GB".replace(",", " ")
+    return f"{gb:.3g} GB"
 
 
 def check_memory(dx: float, fluid_area: float, box_width: float, box_height: float,
@@ -161,10 +160,11 @@ def check_memory(dx: float, fluid_area: float, box_width: float, box_height: flo
     particles, need = memory_estimate(dx, fluid_area, box_width, box_height)
     if need <= available:
         return
-    # finest dx that fits: a / dx^2 + b / dx = available, a quadratic in 1/dx
+    # finest dx that fits: a / dx^2 + b / dx = available, a quadratic in 1/dx, solved in the form that
+    # neither cancels (-b + sqrt(b^2 + 4 a c) is 0 in floating point for a tank 1e30 m wide) nor overflows
     a = fluid_area * BYTES_PER_PARTICLE + box_width * box_height * BYTES_PER_LATTICE_POINT
     b = WALL_LAYERS_BOUND * 2.0 * (box_width + box_height) * BYTES_PER_PARTICLE
-    finest = 2.0 * a / (-b + math.sqrt(b * b + 4.0 * a * available))
+    finest = (b + math.hypot(b, 2.0 * math.sqrt(a) * math.sqrt(available))) / (2.0 * available)
     scale = 10.0 ** (1 - math.floor(math.log10(finest)))  # two significant digits, rounded up
     finest = math.ceil(finest * scale) / scale
     raise ConfigError(
@@ -184,3 +184,55 @@ def check_output_dir(path: str) -> None:
                           f"allowed: a folder you can write to")
     if probe and not os.access(probe, os.W_OK):
         raise ConfigError(f"hydra.run.dir = {path!r} is not writable; allowed: a folder you can write to")
+
+
+def least_frames(t_end: float, output_dt: float, largest_step: float) -> int:
+    """The fewest frames a run writes: one at t = 0 and one at the first step at or past each output time
+    k output_dt <= t_end, N = floor(t_end / output_dt) of them; a step no longer than ``largest_step``
+    spans at most floor(largest_step / output_dt) + 1 of those times and writes one frame for them."""
+    times = math.floor(t_end / output_dt)
+    per_step = math.floor(largest_step / output_dt) + 1 if math.isfinite(largest_step) else times
+    return 1 + math.ceil(times / max(per_step, 1))
+
+
+def disk_room(path: str) -> float | None:
+    """Bytes a file in the folder ``path`` (or its nearest existing parent) may grow to: the disk's free
+    space, or the process's file-size limit where smaller; None where neither can be read."""
+    import resource
+
+    probe = os.path.abspath(path)
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    try:
+        st = os.statvfs(probe)
+    except OSError:
+        return None
+    room = float(st.f_bavail * st.f_frsize)
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    return room if limit == resource.RLIM_INFINITY else min(room, float(limit))
+
+
+def check_output_fits(t_end: float, output_dt: float, largest_step: float, particles: int, frame_bytes: int,
+                      path: str, room: float | None = None) -> None:
+    """The frames a run writes at the least (:func:`least_frames`, ``frame_bytes`` each) must fit the room
+    on the output's disk: a run.output_dt far too fine stops before any compute, not when the disk is
+    full hours in (the writer's own check then keeps what was written, sphframe/output.py)."""
+    room = disk_room(path) if room is None else room
+    if room is None:
+        return
+    frames = least_frames(t_end, output_dt, largest_step)
+    need = frames * float(frame_bytes)
+    if need <= room:
+        return
+    fit = math.floor(room / frame_bytes) - 1  # output times that fit beside the frame at t = 0
+    if fit < 1 or least_frames(t_end, t_end / fit, largest_step) * frame_bytes > room:
+        allowed = "free space for at least two frames on that disk, or run.output=false"
+    else:
+        coarsest = t_end / fit
+        scale = 10.0 ** (1 - math.floor(math.log10(coarsest)))  # two significant digits, rounded up
+        allowed = f"run.output_dt >= {math.ceil(coarsest * scale) / scale:.2g} s here, or run.output=false"
+    counts = f"{frames:,} frames of {particles:,} particles".replace(",", " ")
+    raise ConfigError(
+        f"run.output_dt = {output_dt} writes at least {counts} to {t_end:g} s, {gigabytes(need)} in sim.nc, "
+        f"with {gigabytes(room)} free for it in {path}; allowed: {allowed}"
+    )

@@ -337,6 +337,20 @@ BAD_INPUTS = [
      r"run.guard_density_band = -0.1 is out of bounds \(.*; allowed: float with 0.0 < guard_density_band <= 1.0\)"),
     (["scene=still_tank", "run.output_dt=-0.1"], r"run.output_dt = -0.1 is out of bounds.*0.0 < output_dt"),
     (["scene=still_tank", "frame=ship"], r"frame = 'ship' is not a frame; allowed: inertial, tank"),
+    # a list or a mapping where a plugin name or a list entry belongs (each raised a TypeError)
+    (["scene=still_tank", "kernel.name=[1,2]"],
+     r"kernel.name = \[1, 2\] is not a plugin name; allowed: the name of a registered kernel, one of .*cubic_spline"),
+    (["scene=case1", "scene.probes=[1,2]"],
+     r"scene.probes\[0\] = 1 is not an entry of scene.probes; allowed: a probe name, or a mapping of its parameters"),
+    # null once meant a full tank, undocumented, and crashed the free-surface check of a closed tank (the cavity)
+    (["scene=cavity", "scene.fill_ratio=null"],
+     r"scene.fill_ratio = None is not a number \(.*; allowed: float with 0.0 < fill_ratio <= 1.0\)"),
+    # a wall faster than a third of c0 (the bound c0_factor >= 3 sets): the lid at 1 m/s, a sway at 62.8 m/s
+    (["scene=cavity", "fluid.v_max=0.2"],
+     r"fluid.v_max = 0.2 is too slow: geometry 'rectangular_tank' slides a wall at up to 1 m/s, and c0 = 2 m/s is "
+     r"less than 3 times that; allowed: fluid.v_max >= 0.3 \(with eos.c0_factor = 10\), or fluid.v_max = 0"),
+    (["scene=case1", "excitation=sway", "excitation.period=0.001", "eos.c0=20"],  # 2 pi 0.01 m / 1 ms = 62.83 m/s
+     r"eos.c0 = 20.0 is too slow: excitation 'sway' moves a wall at up to 62.83 m/s, .*; allowed: eos.c0 >= 188.5"),
     (["scene=still_tank", "scene.validation=[hydrostatics]"],
      r"scene.validation\[0\].name = 'hydrostatics' is not a registered validation.*closest match: 'hydrostatic'"),
 ]
@@ -374,12 +388,14 @@ def test_memory_estimate_bounds_the_particles_a_scene_lays(config, monkeypatch, 
     assert laid <= particles < 2.0 * laid, (scene, particles, laid)
 
 
-def test_memory_check_names_the_finest_dx_that_fits() -> None:
+@pytest.mark.parametrize("width", [0.779, 1e30], ids=["case1", "a tank 1e30 m wide"])
+def test_memory_check_names_the_finest_dx_that_fits(width: float) -> None:
     """With 1 GB available, the finest dx it allows (two significant digits, rounded up) gives an estimate
-    of at most 1 GB, and the next two-digit dx below it more."""
+    of at most 1 GB, and the next two-digit dx below it more. Also for a tank 1e30 m wide, where the
+    quadratic's textbook root -b + sqrt(b^2 + 4 a c) cancels to 0 (it raised ZeroDivisionError)."""
     from sphframe import schema
 
-    args = (0.128 * 0.779, 0.779, 0.389)  # case 1: fluid rectangle, tank box (m)
+    args = (0.128 * width, width, 0.389)  # case 1: fluid rectangle, tank box (m)
     with pytest.raises(ConfigError, match=r"allowed: run.dx >= (\S+) m here") as err:
         schema.check_memory(1e-4, *args, available=1e9)
     finest = float(str(err.value).rsplit(">= ", 1)[1].split(" m")[0])

@@ -145,3 +145,32 @@ def test_tank_frame_graph_has_no_wall_motion_and_no_gravity_term(config) -> None
     ox, oy = sim.plugins["excitation"].axis()
     assert f["u"][fluid] == pytest.approx(om * (f["y"][fluid] - oy))
     assert f["v"][fluid] == pytest.approx(-om * (f["x"][fluid] - ox))
+
+
+def test_peak_rates_are_the_amplitude_times_omega_and_bound_a_ramp() -> None:
+    """Once ramped up, roll and translation peak at |q_dot| = A w (the derivative of A sin(w t)); a
+    (1 - cos) ramp shorter than the period overshoots A w (f' A sin + f A w cos), and the sampled peak
+    is at least every rate the motion takes during the ramp; a table peaks at its largest gradient."""
+    w = 2 * math.pi / 1.517
+    assert build(name="roll", theta0=0.1, period=1.517).peak_rates() == pytest.approx((0.1 * w, 0.0), rel=1e-12)
+    assert build(name="sway", amplitude=0.01, period=1.517).peak_rates() == pytest.approx((0.0, 0.01 * w), rel=1e-12)
+    ramped = build(name="roll", theta0=0.1, period=1.517, ramp_time=0.2)
+    rates = [abs(ramped.motion(t)[1]) for t in np.linspace(0.0, 3.0, 30001)]
+    assert max(rates) > 0.1 * w  # the short ramp overshoots
+    assert ramped.peak_rates()[0] >= max(rates) * (1 - 1e-6)
+
+
+def test_a_derived_sound_speed_follows_the_walls_peak_speed(config) -> None:
+    """c0 = c0_factor v_ref with v_ref the larger of sqrt(2 g d) and the walls' peak speed (fluid.v_max
+    = 0). The paper's roll moves its walls at up to theta0 w R = 0.17 m/s, R = 0.404 m from the axis
+    (0.3895, 0.194) to the lower chamfer's top corner (0, 0.088) (REFERENCE.md section 4,
+    reconstruction A), far below sqrt(2 g d) = 1.587 m/s: case 1's c0 stays 15.87 m/s. A roll of
+    period 0.1 s moves them at 2.54 m/s, which sets c0; the lid-driven cavity's lid at U = 1 m/s sets
+    its c0 with no gravity to take it from (it was 10 sqrt(2 x 1e-12 L) m/s with v_max = 0)."""
+    reach = math.hypot(0.3895, 0.194 - 0.088)
+    case1 = Simulation.build(config("scene=case1")).derived
+    assert case1.c0 == pytest.approx(10 * math.sqrt(2 * 9.81 * 0.33 * 0.389), rel=1e-12)
+    fast = Simulation.build(config("scene=case1", "excitation.period=0.1")).derived
+    assert fast.c0 == pytest.approx(10 * 0.1 * 2 * math.pi / 0.1 * reach, rel=1e-9)
+    cavity = Simulation.build(config("scene=cavity", "fluid.v_max=0")).derived
+    assert cavity.c0 == pytest.approx(10 * 1.0, rel=1e-12)

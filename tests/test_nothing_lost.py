@@ -92,9 +92,17 @@ def _file_size_limit() -> None:
 
 
 def test_a_write_that_cannot_fit_stops_the_run_and_keeps_the_file(tmp_path) -> None:
-    """A 2 MB file-size limit stands in for a full disk: the run stops (exit 4) before the frame that
-    would not fit, says so, and sim.nc stays readable with the frames written so far."""
-    res = sphframe(*RUN, "run.output_dt=0.01", f"hydra.run.dir={tmp_path}", preexec_fn=_file_size_limit)
+    """A 2 MB file-size limit stands in for a full disk. Frames every 10 ms (151 of about 42 kB) cannot
+    fit at all: the run stops before any compute (exit 2) and names the interval that fits, 32 ms. At
+    40 ms the frames' own bytes fit (38 frames, 1.6 MB), but the file's bookkeeping and the writer's
+    margin (twice a frame plus 1 MiB) do not: the run stops (exit 4) before the frame that would not
+    fit, says so, and sim.nc stays readable with the frames written so far."""
+    early = sphframe(*RUN, "run.output_dt=0.01", f"hydra.run.dir={tmp_path / 'early'}", preexec_fn=_file_size_limit)
+    assert early.returncode == 2
+    assert ("run.output_dt = 0.01 writes at least 151 frames" in early.stderr
+            and "allowed: run.output_dt >= 0.032 s here" in early.stderr)
+    assert not (tmp_path / "early" / "sim.nc").exists()
+    res = sphframe(*RUN, "run.output_dt=0.04", f"hydra.run.dir={tmp_path}", preexec_fn=_file_size_limit)
     assert res.returncode == 4
     assert "no room for frame" in res.stderr and "frames written so far are kept" in res.stderr
     with xr.open_dataset(tmp_path / "sim.nc") as ds:

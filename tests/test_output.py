@@ -269,3 +269,47 @@ def test_a_slow_progress_interval_does_not_print_a_zero_rate() -> None:
 
     assert rate_text(1 / 3) == "0.33" and rate_text(1 / 250) == "0.004" and rate_text(2.5) == "2.5"
     assert rate_text(1234.6) == "1235" and rate_text(10.0) == "10"
+
+
+@pytest.mark.parametrize("output_dt", [1e-3, 1e-6], ids=["longer than a step", "shorter than a step"])
+def test_least_frames_bounds_the_frames_a_run_writes(config, quiet_run, output_dt: float) -> None:
+    """The disk check's count (schema.least_frames) is a bound from below that holds tight: with frames
+    further apart than a step it is the run's own count, floor(t_end / output_dt) + 1; with frames
+    closer than a step, one frame a step, and the steps at least t_end over the largest step
+    (integrator.largest_step, C_cfl h / c0 at rest), within 5 % of the run's count."""
+    from sphframe.schema import least_frames
+
+    sim, out = quiet_run(config("scene=still_tank", "run.dx=0.02", "run.t_end=0.02", f"run.output_dt={output_dt}",
+                                "scene.probes=[]"))
+    d = sim.derived
+    bound = least_frames(0.02, output_dt, sim.plugins["integrator"].largest_step(d.h, d.c0, d.nu_eff))
+    with xr.open_dataset(os.path.join(out, "sim.nc")) as ds:
+        frames = ds.sizes["time"]
+    assert bound <= frames
+    if output_dt == 1e-3:
+        assert bound == frames == 21
+    else:
+        assert frames == sim.state.step + 1 and bound >= 0.95 * frames
+
+
+def test_an_output_that_cannot_fit_the_disk_stops_before_compute(config, tmp_path) -> None:
+    """A run.output_dt far too fine for the run (1e-9 s for 1e8 s of the still tank: at least 8e11 frames,
+    30 PB) stops before a particle moves, with the count, the size, the room and the coarsest interval
+    that fits; schema.check_output_fits with the room given names an interval whose frames fit it."""
+    import re
+
+    from sphframe import runner, schema
+    from sphframe.registry import ConfigError
+
+    cfg = config("scene=still_tank", "run.t_end=1e8", "run.output_dt=1e-9")
+    with pytest.raises(ConfigError, match=r"run.output_dt = 1e-09 writes at least [0-9 ]+ frames of [0-9 ]+ particles "
+                                          r"to 1e\+08 s, .* GB in sim.nc, with .* GB free for it in .*; allowed: "
+                                          r"run.output_dt >= \S+ s here, or run.output=false"):
+        runner.run(cfg, str(tmp_path / "run"), log=lambda s: None)
+    assert not (tmp_path / "run" / "sim.nc").exists()
+    frame_bytes = 1556 * 24
+    with pytest.raises(ConfigError) as err:
+        schema.check_output_fits(4.6, 1e-6, 4.7e-5, 1556, frame_bytes, str(tmp_path), room=1e8)
+    coarsest = float(re.search(r"run.output_dt >= (\S+) s", str(err.value)).group(1))
+    assert schema.least_frames(4.6, coarsest, 4.7e-5) * frame_bytes <= 1e8
+    schema.check_output_fits(4.6, coarsest, 4.7e-5, 1556, frame_bytes, str(tmp_path), room=1e8)
