@@ -23,8 +23,11 @@ def tait_elastic_energy(rho: np.ndarray, rho0: float, b: float, gamma: float) ->
 
         e = (B / rho0) (r^(gamma - 1) / (gamma - 1) + 1 / r - gamma / (gamma - 1)),
 
-    zero at rest and c0^2 (r - 1)^2 / 2 for small compression. Evaluated once per run, not per step."""
+    and for gamma = 1, the linear p = B (r - 1), its limit e = (B / rho0) (ln r + 1 / r - 1); zero at
+    rest and c0^2 (r - 1)^2 / 2 for small compression. Evaluated once per run, not per step."""
     r = np.asarray(rho, dtype=np.float64) / rho0
+    if gamma == 1.0:
+        return (b / rho0) * (np.log(r) + 1.0 / r - 1.0)
     return (b / rho0) * (r ** (gamma - 1.0) / (gamma - 1.0) + 1.0 / r - gamma / (gamma - 1.0))
 
 

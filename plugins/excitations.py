@@ -8,6 +8,7 @@ forces of the same motion (:class:`sphframe.physics.TankFrameForces`).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -110,6 +111,18 @@ OMEGA = Param("omega", float, 0.0, "angular frequency (rad/s); 0 takes it from t
 RAMP = Param("ramp_time", float, 0.0, "duration of a smooth (1 - cos) ramp-up of the amplitude (s)", low=0.0)
 
 
+def impulsive_start_hint(exc: "Excitation", check: str, rate: str) -> str:
+    """An energy stop of a periodic excitation with no ramp: q = A sin(w t) starts at its full rate A w
+    against water at rest, an impulsive start. A roll about an axis 2.5 m from case 1's tank stopped on
+    the energy check at step 11 (the improved preset; the floor falls away at 0.87 m/s and the walls'
+    interpolated pressure keeps pushing), and ran 1 s with excitation.ramp_time = one period (session 50)."""
+    if not check.startswith("energy grew") or exc.p["ramp_time"] > 0 or not exc.moves:
+        return ""
+    return (f"excitation {exc.name!r} starts at its full {rate} against water at rest (excitation.ramp_time = 0), "
+            f"an impulsive start: where the stop came within its first period, excitation.ramp_time = "
+            f"{exc.p['period']:g} (one period) starts it from rest")
+
+
 def _ramped_sine(t: float, amp: float, period: float, ramp: float) -> tuple[float, float, float]:
     """q = f(t) A sin(w t) with the ramp f, and its first and second time derivatives (product rule)."""
     w = 2 * math.pi / period
@@ -154,6 +167,9 @@ class Roll(Excitation):
     def max_angle(self) -> float:
         return self.p["theta0"]
 
+    def stability_hint(self, check: str, selected: Sequence[str] = ()) -> str:
+        return impulsive_start_hint(self, check, f"angular speed theta0 omega = {self.peak_rates()[0]:.4g} rad/s")
+
     def peak_rates(self) -> tuple[float, float]:
         return (_peak_rate(self.p["theta0"], self.p["period"], self.p["ramp_time"]), 0.0)
 
@@ -185,6 +201,9 @@ class Translation(Excitation):
 
     def reach(self) -> float:
         return self.p["amplitude"]
+
+    def stability_hint(self, check: str, selected: Sequence[str] = ()) -> str:
+        return impulsive_start_hint(self, check, f"speed A omega = {self.peak_rates()[1]:.4g} m/s")
 
     def peak_rates(self) -> tuple[float, float]:
         return (0.0, _peak_rate(self.p["amplitude"], self.p["period"], self.p["ramp_time"]))

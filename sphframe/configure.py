@@ -18,7 +18,8 @@ import numpy as np
 from sphframe import registry
 from sphframe.registry import ConfigError
 from sphframe.relax import check_relaxable
-from sphframe.schema import FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, check_block, check_memory, check_resolution
+from sphframe.schema import (FLUID_PARAMS, RUN_PARAMS, SCENE_PARAMS, WALL_LAYERS_BOUND, check_block, check_memory,
+                             check_resolution)
 from sphframe.threads import serial_loops
 
 if TYPE_CHECKING:
@@ -97,7 +98,8 @@ def configure(sim: "Simulation") -> None:
                           f"allowed: 0 <= scene.column_width <= geometry.width = {geom.width}")
     check_resolution(dx, depth, width)
     box = poly.max(axis=0) - poly.min(axis=0)
-    check_memory(dx, (depth + sim.scene["initial_wave_amplitude"] + dx) * width, float(box[0]), float(box[1]))
+    particle_bytes = check_memory(dx, (depth + sim.scene["initial_wave_amplitude"] + dx) * width, float(box[0]),
+                                  float(box[1]))
     check_initial_wave(sim, geom, dx, depth)
     kernel = sim.plugins["kernel"]
     h = kernel.h(dx)
@@ -106,6 +108,7 @@ def configure(sim: "Simulation") -> None:
     check_body_force(sim)
     check_relaxable(sim)
     check_full_supports(sim, geom)
+    check_neighbour_grid(sim, poly, dx, kernel.support * h, particle_bytes)
     place_probes(sim, poly, h, depth)
     g = sim.scene["gravity"]
     wall_speed, moving = wall_peak_speed(sim, poly)
@@ -120,6 +123,7 @@ def configure(sim: "Simulation") -> None:
         b=sim.plugins["eos"].stiffness(rho0, c0), nu=nu, nu_eff=visc.kinematic(nu, c0, h), gravity=g,
         fluid_depth=depth, v_ref=v_ref, diffusion_density=sim.plugins["integrator"].diffusion_density,
     )
+    check_start_in_band(sim)
     listed = [v for _, _, v in scene_list(sim, "validation", "validation", "", lambda v: True, "")]
     reasons = [(v, v.skip_reason(sim)) for v in listed]
     sim.validations = [v for v, why in reasons if not why]
@@ -166,6 +170,96 @@ def check_sound_speed(sim: "Simulation", c0: float, wall_speed: float, moving: s
     factor = c0 / sim.fluid["v_max"]
     raise ConfigError(f"fluid.v_max = {sim.fluid['v_max']} is too slow: {why}; allowed: fluid.v_max >= "
                       f"{need / factor:.4g} (with eos.c0_factor = {factor:g}), or fluid.v_max = 0 to derive it")
+
+
+def swept_box(sim: "Simulation", xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) corners of the box that holds the points ``xy`` (tank coordinates) at every pose the
+    excitation gives them (its angle range sampled at 9 angles, its largest translation), ``margin``
+    round it, room above an open top, and exactly one period in x for a periodic geometry: the
+    neighbour grid's domain."""
+    exc, geom = sim.plugins["excitation"], sim.plugins["geometry"]
+    pts = [xy]
+    if exc.max_angle() > 0:
+        ox, oy = exc.axis()
+        for a in np.linspace(-exc.max_angle(), exc.max_angle(), 9):
+            c, s = math.cos(a), math.sin(a)
+            pts.append(np.stack([ox + c * (xy[:, 0] - ox) - s * (xy[:, 1] - oy),
+                                 oy + s * (xy[:, 0] - ox) + c * (xy[:, 1] - oy)], axis=1))
+    allp = np.concatenate(pts)
+    lo = allp.min(axis=0) - exc.reach() - margin
+    hi = allp.max(axis=0) + exc.reach() + margin
+    if geom.open_edges() and not sim.period_x > 0:  # a periodic geometry's open edges are its seams
+        hi[1] += geom.height
+    if sim.period_x > 0:  # the box spans exactly one period in x
+        x0 = float(geom.polygon()[:, 0].min())
+        lo[0], hi[0] = x0, x0 + sim.period_x
+    return lo, hi
+
+
+GRID_BYTES_PER_CELL = 8  # the neighbour grid's int32 counts and cell starts (sphframe/neighbours.py)
+
+
+def check_neighbour_grid(sim: "Simulation", poly: np.ndarray, dx: float, support: float, particle_bytes: float,
+                         available: float | None = None) -> None:
+    """The neighbour grid covers every pose of the tank (:func:`swept_box`) in cells of support /
+    CELL_REACH: a roll about a far axis or a large translation sweeps a box whose cells need not fit
+    beside the particles (an axis 1e30 m away: a ValueError from numpy). Stop before any particle is
+    laid, with the box, the cells and the memory."""
+    from sphframe.neighbours import CELL_REACH
+    from sphframe.schema import available_memory_bytes, gigabytes
+
+    available = available_memory_bytes() if available is None else available
+    if available is None:
+        return
+    cell = support / CELL_REACH
+    with np.errstate(over="ignore"):  # a box of infinite side has inf cells
+        lo, hi = swept_box(sim, poly, 2 * support + WALL_LAYERS_BOUND * dx)
+        size = hi - lo
+        cells = float(np.prod(np.ceil(size / cell)))
+    room = available - particle_bytes  # the particles' estimate (schema.check_memory)
+    need = cells * float(GRID_BYTES_PER_CELL)
+    if need <= room:
+        return
+    exc = sim.plugins["excitation"]
+    fits = max(room, 0.0) / GRID_BYTES_PER_CELL * cell * cell
+    motion = ([f"angles up to {exc.max_angle():g} rad about ({exc.axis()[0]:.4g}, {exc.axis()[1]:.4g}) m"]
+              if exc.max_angle() > 0 else []) + ([f"translations up to {exc.reach():.4g} m"] if exc.reach() > 0 else [])
+    raise ConfigError(
+        f"excitation {exc.name!r} sweeps the tank over a {size[0]:.4g} m x {size[1]:.4g} m box ({', '.join(motion)}), "
+        f"and the neighbour grid over it needs {cells:.3g} cells of {cell:.3g} m, "
+        f"{gigabytes(need)}, with {gigabytes(max(room, 0.0))} left beside the particles; allowed: a sweep whose box "
+        f"is at most about {fits:.3g} m^2 at run.dx = {dx} (a roll axis nearer the tank, a smaller amplitude), "
+        f"or a coarser run.dx"
+    )
+
+
+def check_start_in_band(sim: "Simulation") -> None:
+    """The water at rest must start inside the stability guard's density band: the hydrostatic start
+    (Simulation._hydrostatic) inverts the Tait EOS for p = rho0 g H at the deepest point, H the depth
+    plus an initial wave's crest, so rho/rho0 = (1 + rho0 g H / B)^(1/gamma) there. A c0 too low for
+    the depth (eos.c0 = 1 m/s for 0.2 m of water: 1.46 rho0) or a band too narrow for the c0 (a
+    derived c0 at eos.c0_factor = 3 starts 4.8 % compressed) would stop the run in its initial state."""
+    band, d = sim.run_cfg["guard_density_band"], sim.derived
+    if sim.run_cfg["guard_every"] == 0 or d.gravity == 0:
+        return
+    gamma = float(sim.plugins["eos"].p.get("gamma", 7.0))
+    head = d.fluid_depth + sim.scene["initial_wave_amplitude"]
+    ratio = (1.0 + d.rho0 * d.gravity * head / d.b) ** (1.0 / gamma)
+    if ratio - 1.0 <= band:
+        return
+    need = math.sqrt(gamma * d.gravity * head / math.expm1(gamma * math.log1p(band)))  # B = rho0 c0^2 / gamma
+    eos = sim.plugins["eos"]
+    if eos.p.get("c0", 0.0) > 0:
+        source, key = f"eos.c0 = {eos.p['c0']}", "eos.c0"
+    elif sim.fluid["v_max"] > 0:
+        source, key = f"fluid.v_max = {sim.fluid['v_max']} times eos.c0_factor", "fluid.v_max"
+    else:
+        source, key = f"eos.c0_factor = {eos.p.get('c0_factor')} times the largest expected speed", "eos.c0_factor"
+    raise ConfigError(
+        f"run.guard_density_band = {band}: the water at rest starts outside it. With c0 = {d.c0:.4g} m/s "
+        f"({source}) the hydrostatic start compresses it to {ratio:.4g} rho0 under {head:.4g} m of water; "
+        f"allowed: c0 >= {need:.4g} m/s here (raise {key}), or run.guard_density_band >= {ratio - 1.0:.3g}"
+    )
 
 
 def check_periodic(sim: "Simulation", dx: float, support: float) -> None:

@@ -222,7 +222,9 @@ class Guard:
                         return found
         return None
 
-    def describe(self, v: Violation, out: str) -> str:
+    def describe(self, v: Violation, out: str, initial: bool = False) -> str:
+        """What went wrong, where and when, where the last good state is, and the selected plugins'
+        hints; ``initial``: found in the state the run starts from, before any step or frame."""
         st = self.sim.state
         f = st.fields
         t_good, step_good, _ = self.saved_time
@@ -236,6 +238,10 @@ class Guard:
         plugins = self.sim.selected_plugins()
         names = [pl.name for pl in plugins]
         hints = [h for h in (pl.stability_hint(v.check, names) for pl in plugins) if h]
-        return (f"stability guard: {v.check}: {where}, at t = {v.t:.6g} s, step {v.step}{stage}. "
-                f"The last good state (t = {t_good:.6g} s, step {step_good}) is the final frame of {out}."
-                + "".join(f" Hint: {h}" for h in hints))
+        if initial:
+            when = (f"at t = {v.t:.6g} s, in the initial state: no step was taken and no frame written to "
+                    f"{out}.")
+        else:
+            when = (f"at t = {v.t:.6g} s, step {v.step}{stage}. The last good state (t = {t_good:.6g} s, step "
+                    f"{step_good}) is the final frame of {out}.")
+        return f"stability guard: {v.check}: {where}, {when}" + "".join(f" Hint: {h}" for h in hints)

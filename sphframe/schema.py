@@ -151,15 +151,16 @@ def gigabytes(n: float) -> str:
 
 
 def check_memory(dx: float, fluid_area: float, box_width: float, box_height: float,
-                 available: float | None = None) -> None:
+                 available: float | None = None) -> float:
     """dx must not be so fine that the run cannot fit in memory: stop before any particle is laid, with
-    the estimate, the memory available and the finest dx that fits (memory_estimate)."""
+    the estimate, the memory available and the finest dx that fits (memory_estimate). Returns the
+    estimate's bytes (0 where the memory available cannot be read: no check)."""
     available = available_memory_bytes() if available is None else available
     if available is None:
-        return
+        return 0.0
     particles, need = memory_estimate(dx, fluid_area, box_width, box_height)
     if need <= available:
-        return
+        return need
     # finest dx that fits: a / dx^2 + b / dx = available, a quadratic in 1/dx, solved in the form that
     # neither cancels (-b + sqrt(b^2 + 4 a c) is 0 in floating point for a tank 1e30 m wide) nor overflows
     a = fluid_area * BYTES_PER_PARTICLE + box_width * box_height * BYTES_PER_LATTICE_POINT

@@ -17,7 +17,7 @@ import numpy as np
 
 from sphframe import registry
 from sphframe.codegen import NeighbourPass, Term
-from sphframe.configure import configure
+from sphframe.configure import configure, swept_box
 from sphframe.graph import Graph, Stage
 from sphframe.lattice import NEAR_MISS_BAND, NEAR_MISS_LINE, fit_columns_to_surface, lay_fluid_lattice
 from sphframe.neighbours import CellGrid
@@ -147,22 +147,8 @@ class Simulation:
         for name in ("ax", "ay", "drho"):
             self.state.add(name)
         # domain: every position the walls can take, plus room above an open top
-        exc = self.plugins["excitation"]
         xy = np.concatenate([fluid, wall_xy]) if len(wall_xy) else fluid
-        pts = [xy]
-        if exc.max_angle() > 0:
-            ox, oy = exc.axis()
-            for a in np.linspace(-exc.max_angle(), exc.max_angle(), 9):
-                c, s = math.cos(a), math.sin(a)
-                pts.append(np.stack([ox + c * (xy[:, 0] - ox) - s * (xy[:, 1] - oy),
-                                     oy + s * (xy[:, 0] - ox) + c * (xy[:, 1] - oy)], axis=1))
-        allp = np.concatenate(pts)
-        lo = allp.min(axis=0) - exc.reach() - 2 * d.support
-        hi = allp.max(axis=0) + exc.reach() + 2 * d.support
-        if geom.open_edges() and not self.period_x > 0:  # a periodic geometry's open edges are its seams
-            hi[1] += geom.height
-        if self.period_x > 0:  # the box spans exactly one period in x
-            lo[0], hi[0] = poly[:, 0].min(), poly[:, 0].min() + self.period_x
+        lo, hi = swept_box(self, xy, 2 * d.support)
         self.domain = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
         self.grid = CellGrid(lo[0], lo[1], hi[0], hi[1], d.support, self.state.n, period_x=self.period_x)
         if self.probe_cfgs or self.gauge_cfgs or self.scene["tank_loads"]:
@@ -322,7 +308,8 @@ class Simulation:
                 continue
             s.run()
         for s in g.by_schedule("every"):
-            s.run()
+            if s.name != "guard":  # checked below, once the state is complete: a stop from here would
+                s.run()            # restore a last good state that was never saved
         integ = self.plugins["integrator"]
         # a zero step on copies compiles the update (and predict) kernels and fills the |v|, |a| maxima
         # for the first dt (a zero half step leaves the copies' state as it is)
@@ -337,7 +324,7 @@ class Simulation:
             found = self.guard.find()
             if found is not None:
                 from sphframe.guard import SimulationError
-                raise SimulationError(self.guard.describe(found, self.output_path) + " (in the initial state)")
+                raise SimulationError(self.guard.describe(found, self.output_path, initial=True))
             self.guard.save()
         self.compile_seconds = time.perf_counter() - t0
 
@@ -386,6 +373,14 @@ class Simulation:
         step_stages = self.step_plan()
         probe_stage = g.get("probes") if g.has("probes") else None
         output_stage = g.get("output")
+        guard_stage = g.get("guard") if g.has("guard") else None
+
+        def check_before_writing() -> None:
+            """No frame or checkpoint holds a state the guard has not passed: a blow-up between two of
+            its checks, or in a run shorter than run.guard_every steps, would be written (and marked
+            complete) otherwise."""
+            if guard_stage is not None and not guard_stage.due(st.step):
+                guard_stage()
         t_end = rc["t_end"]
         if resume is None:
             output_stage()
@@ -409,6 +404,7 @@ class Simulation:
                 probe_stage()
                 loop["next_probe"] += rc["probe_dt"]
             if st.t >= loop["next_out"] - eps:
+                check_before_writing()
                 output_stage()
                 loop["last_out_step"] = st.step
                 loop["next_out"] += rc["output_dt"]
@@ -427,6 +423,7 @@ class Simulation:
                     f"{rate_text(rate)} steps/s   about {left:.0f} s left")
         wall = time.perf_counter() - t_start
         if loop["last_out_step"] != st.step:
+            check_before_writing()
             output_stage()
         steps = st.step - first_step
         self.cost = {

@@ -345,6 +345,18 @@ BAD_INPUTS = [
     # null once meant a full tank, undocumented, and crashed the free-surface check of a closed tank (the cavity)
     (["scene=cavity", "scene.fill_ratio=null"],
      r"scene.fill_ratio = None is not a number \(.*; allowed: float with 0.0 < fill_ratio <= 1.0\)"),
+    # water at rest that starts outside the guard's band: (1 + 7 g 0.2 m / c0^2)^(1/7) = 1.469 at c0 = 1 m/s,
+    # and c0 = sqrt(7 g 0.2 m / (1.3^7 - 1)) = 1.614 m/s starts at the band's edge
+    (["scene=still_tank", "eos.c0=1"],
+     r"run.guard_density_band = 0.3: the water at rest starts outside it. With c0 = 1 m/s \(eos.c0 = 1.0\) the "
+     r"hydrostatic start compresses it to 1.469 rho0 under 0.2 m of water; allowed: c0 >= 1.614 m/s here "
+     r"\(raise eos.c0\), or run.guard_density_band >= 0.469"),
+    # a roll about an axis 1e30 m away sweeps the tank over a box whose neighbour grid no memory holds
+    # (numpy's "Maximum allowed dimension exceeded" before)
+    (["scene=case1", "excitation.axis_x=1e30"],
+     r"excitation 'roll' sweeps the tank over a \S+ m x \S+ m box \(angles up to 0.1 rad about \(1e\+30, 0.194\) m\), "
+     r"and the neighbour grid over it needs \S+ cells of \S+ m, .* GB, with .* GB left beside the particles; allowed: "
+     r"a sweep whose box is at most about \S+ m\^2 at run.dx = 0.00288"),
     # a wall faster than a third of c0 (the bound c0_factor >= 3 sets): the lid at 1 m/s, a sway at 62.8 m/s
     (["scene=cavity", "fluid.v_max=0.2"],
      r"fluid.v_max = 0.2 is too slow: geometry 'rectangular_tank' slides a wall at up to 1 m/s, and c0 = 2 m/s is "

@@ -22,11 +22,15 @@ def test_tait_pressure_matches_the_formula(gamma: float) -> None:
     assert p[500] == pytest.approx(0.0, abs=1e-9 * b)  # rho = rho0: no pressure
 
 
-def test_elastic_energy_is_the_work_of_compression() -> None:
+@pytest.mark.parametrize("gamma", [7.0, 1.5, 1.0])
+def test_elastic_energy_is_the_work_of_compression(gamma: float) -> None:
     """e(rho) = int_rho0^rho p / rho'^2 drho' (the internal energy of a barotropic fluid, Monaghan 2005,
     Rep. Prog. Phys. 68:1703): zero at rest, de/drho = p / rho^2 (central differences of the closed form,
-    to 1e-7), and c0^2 (r - 1)^2 / 2 for small compression r - 1 = 1e-3 (to the next order, 1e-3)."""
-    eos = Tait(gamma=7.0)
+    to 1e-7), and for small compression eps = r - 1 = -+1e-3 the Taylor series c0^2 (eps^2 / 2 + (gamma - 5)
+    eps^3 / 6) (the second derivative of e in r at rest is gamma B / rho0, the third (gamma^2 - 5 gamma)
+    B / rho0; to 1e-5, the next order eps^2); also for the linear EOS gamma = 1 the bounds allow, whose
+    closed form has a log (it divided by gamma - 1)."""
+    eos = Tait(gamma=gamma)
     rho0, c0 = 1000.0, 14.0
     rho = np.linspace(700.0, 1300.0, 61)
     assert eos.elastic_energy(np.array([rho0]), rho0, c0)[0] == pytest.approx(0.0, abs=1e-12 * c0 * c0)
@@ -35,8 +39,9 @@ def test_elastic_energy_is_the_work_of_compression() -> None:
     p = np.empty_like(rho)
     eos.apply(rho, p, rho0, c0)
     np.testing.assert_allclose(slope, p / rho**2, rtol=1e-7, atol=1e-9 * c0 * c0 / rho0)
-    small = np.array([rho0 * (1 - 1e-3), rho0 * (1 + 1e-3)])
-    np.testing.assert_allclose(eos.elastic_energy(small, rho0, c0), 0.5 * c0**2 * 1e-6, rtol=1e-3)
+    eps = np.array([-1e-3, 1e-3])
+    np.testing.assert_allclose(eos.elastic_energy(rho0 * (1 + eps), rho0, c0),
+                               c0**2 * (eps**2 / 2 + (gamma - 5) * eps**3 / 6), rtol=1e-5)
     assert (eos.elastic_energy(rho, rho0, c0) >= 0.0).all()
 
 

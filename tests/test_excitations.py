@@ -174,3 +174,23 @@ def test_a_derived_sound_speed_follows_the_walls_peak_speed(config) -> None:
     assert fast.c0 == pytest.approx(10 * 0.1 * 2 * math.pi / 0.1 * reach, rel=1e-9)
     cavity = Simulation.build(config("scene=cavity", "fluid.v_max=0")).derived
     assert cavity.c0 == pytest.approx(10 * 1.0, rel=1e-12)
+
+
+def test_an_impulsive_start_is_named_and_a_ramp_runs_it(config) -> None:
+    """Case 1's roll about an axis 2.5 m from the tank (x = 2.5 m) starts at theta0 omega = 0.414 rad/s
+    against water at rest: the floor falls away at 0.87 m/s and the improved preset's energy check stops
+    the run within 20 steps (step 11, measured in session 50), with the excitation's hint to ramp it up.
+    With excitation.ramp_time = one period the same roll runs (to 0.05 s here; 1 s measured)."""
+    from sphframe import runner
+    from sphframe.guard import SimulationError
+
+    base = ("scene=case1", "method=improved", "run.dx=0.01", "excitation.axis_x=2.5", "run.output=false",
+            "run.progress=false")
+    with pytest.raises(SimulationError) as info:
+        runner.run(config(*base, "run.t_end=0.05"), "unused", log=lambda s: None)
+    msg = str(info.value)
+    assert msg.startswith("stability guard: energy grew") and int(msg.split(", step ")[1].split(" ")[0]) <= 20
+    assert ("Hint: excitation 'roll' starts at its full angular speed theta0 omega = 0.4142 rad/s against water at "
+            "rest" in msg and "excitation.ramp_time = 1.517 (one period) starts it from rest" in msg)
+    sim = runner.run(config(*base, "run.t_end=0.05", "excitation.ramp_time=1.517"), "unused", log=lambda s: None)
+    assert sim.state.t == pytest.approx(0.05)

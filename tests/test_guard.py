@@ -49,6 +49,47 @@ def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path
     assert "Hint:" not in first
 
 
+def test_no_frame_holds_a_state_the_guard_has_not_passed(config, tmp_path) -> None:
+    """Frames are checked as they are written, not only every run.guard_every steps. A run of two steps
+    of 0.5 s (250x the acoustic limit) ended before the guard's 20th step and was written as complete,
+    the water 2.4 cm below the floor with rho down to -3217 kg/m^3 (session 50); it now stops at step 1
+    and keeps t = 0 as its final frame. With frames every 2 steps and the guard every 50, every frame
+    written holds finite fields in the density band."""
+    from sphframe import runner
+
+    with pytest.raises(SimulationError, match=r"at t = 0.5 s, step 1 after stage 'integrate'. The last good state "
+                                              r"\(t = 0 s, step 0\) is the final frame"):
+        runner.run(config("scene=still_tank", "run.dx=0.02", "integrator.dt_fixed=0.5", "run.t_end=1",
+                          "run.progress=false"), str(tmp_path / "short"), log=lambda s: None)
+    with xr.open_dataset(tmp_path / "short" / "sim.nc") as ds:
+        assert ds.attrs["status"].startswith("stopped: stability guard") and list(ds.time.values) == [0.0, 0.0]
+    with pytest.raises(SimulationError):
+        runner.run(config("scene=still_tank", "integrator.dt_fixed=0.002", "run.t_end=1.0", "run.output_dt=0.004",
+                          "run.guard_every=50", "run.guard_energy_tolerance=0", "run.progress=false"),
+                   str(tmp_path / "between"), log=lambda s: None)
+    with xr.open_dataset(tmp_path / "between" / "sim.nc") as ds:
+        fluid = ds.kind.values == 0
+        rho = ds.rho.values[:, fluid]
+        assert np.isfinite(rho).all() and np.abs(rho / 1000.0 - 1).max() <= 0.3
+
+
+def test_a_state_that_starts_out_of_band_is_named_as_the_initial_state(config) -> None:
+    """A violation in the state the run starts from names the particle as it is and says no step was
+    taken. (Until session 50 the first neighbour pass also ran the guard stage, which on a violation
+    replayed and restored the last good state before any was saved, and reported memory: "fluid
+    particle 94098422800232 at (4.6491e-310, 0) m".)"""
+    sim = Simulation.build(config("scene=still_tank", "run.dx=0.02", "run.progress=false", "run.output=false"))
+    f = sim.state.fields
+    k = int(np.flatnonzero(f["kind"] == 0)[7])
+    pid, x, y = int(f["pid"][k]), float(f["x"][k]), float(f["y"][k])
+    f["rho"][k] = 2000.0
+    with pytest.raises(SimulationError) as info:
+        sim.prepare()
+    assert str(info.value).startswith(
+        f"stability guard: density out of band: fluid particle {pid} at ({x:.5g}, {y:.5g}) m, velocity (0, 0) m/s, "
+        f"rho 2000 kg/m^3, at t = 0 s, in the initial state: no step was taken and no frame written")
+
+
 def test_the_command_exits_non_zero(tmp_path) -> None:
     import subprocess
     import sys
