@@ -123,6 +123,7 @@ def configure(sim: "Simulation") -> None:
         b=sim.plugins["eos"].stiffness(rho0, c0), nu=nu, nu_eff=visc.kinematic(nu, c0, h), gravity=g,
         fluid_depth=depth, v_ref=v_ref, diffusion_density=sim.plugins["integrator"].diffusion_density,
     )
+    check_step_count(sim)
     check_start_in_band(sim)
     listed = [v for _, _, v in scene_list(sim, "validation", "validation", "", lambda v: True, "")]
     reasons = [(v, v.skip_reason(sim)) for v in listed]
@@ -230,6 +231,32 @@ def check_neighbour_grid(sim: "Simulation", poly: np.ndarray, dx: float, support
         f"{gigabytes(need)}, with {gigabytes(max(room, 0.0))} left beside the particles; allowed: a sweep whose box "
         f"is at most about {fits:.3g} m^2 at run.dx = {dx} (a roll axis nearer the tank, a smaller amplitude), "
         f"or a coarser run.dx"
+    )
+
+
+# the most steps a run may need: the clock t += dt then loses at most 1e12 x 2^-53 = 1.1e-4 of t_end to
+# rounding, and 1e12 steps of 1 000 particles take 1e8 s at 10 million particle-steps per second
+MAX_STEPS = 1e12
+
+
+def check_step_count(sim: "Simulation") -> None:
+    """The run must end in at most MAX_STEPS steps of the largest step it can take
+    (Integrator.largest_step): a dt_max of 1e-30 s, or a c0 of 1e30 m/s set by a wall's speed, never
+    ends, and the clock stops advancing once t + dt rounds to t."""
+    d, t_end = sim.derived, sim.run_cfg["t_end"]
+    step = sim.plugins["integrator"].largest_step(d.h, d.c0, d.nu_eff)
+    if t_end / step <= MAX_STEPS:
+        return
+    integ = sim.plugins["integrator"].p
+    limits = {f"integrator.dt_fixed = {integ.get('dt_fixed')}": integ.get("dt_fixed") or math.inf,
+              f"integrator.dt_max = {integ.get('dt_max')}": integ.get("dt_max", math.inf),
+              f"the acoustic limit C_cfl h / c0 at c0 = {d.c0:.4g} m/s": integ.get("cfl", math.inf) * d.h / d.c0,
+              f"the viscous limit C_v h^2 / nu at nu = {d.nu_eff:.4g} m^2/s":
+                  integ.get("viscous_factor", math.inf) * d.h * d.h / d.nu_eff if d.nu_eff > 0 else math.inf}
+    binding = min(limits, key=limits.get) if not integ.get("dt_fixed") else next(iter(limits))
+    raise ConfigError(
+        f"run.t_end = {t_end} takes at least {t_end / step:.3g} steps of at most {step:.3g} s, set by {binding}; "
+        f"allowed: at most {MAX_STEPS:.0e} steps, a largest step of at least {t_end / MAX_STEPS:.3g} s here"
     )
 
 

@@ -357,6 +357,14 @@ BAD_INPUTS = [
      r"excitation 'roll' sweeps the tank over a \S+ m x \S+ m box \(angles up to 0.1 rad about \(1e\+30, 0.194\) m\), "
      r"and the neighbour grid over it needs \S+ cells of \S+ m, .* GB, with .* GB left beside the particles; allowed: "
      r"a sweep whose box is at most about \S+ m\^2 at run.dx = 0.00288"),
+    # a run that needs more than 1e12 steps of its largest step: a dt_max of 1e-30 s, and a roll of period 1e-30 s,
+    # whose walls' speed sets c0 = 10 theta0 (2 pi / T) R = 2.5e30 m/s
+    (["scene=case1", "integrator.dt_max=1e-30"],
+     r"run.t_end = 4.6 takes at least 4.6e\+30 steps of at most 1e-30 s, set by integrator.dt_max = 1e-30; allowed: "
+     r"at most 1e\+12 steps, a largest step of at least 4.6e-12 s here"),
+    (["scene=case1", "excitation.period=1e-30"],
+     r"run.t_end = 4.6 takes at least \S+ steps of at most \S+ s, set by the acoustic limit C_cfl h / c0 at c0 = "
+     r"2.536e\+30 m/s; allowed: at most 1e\+12 steps"),
     # a wall faster than a third of c0 (the bound c0_factor >= 3 sets): the lid at 1 m/s, a sway at 62.8 m/s
     (["scene=cavity", "fluid.v_max=0.2"],
      r"fluid.v_max = 0.2 is too slow: geometry 'rectangular_tank' slides a wall at up to 1 m/s, and c0 = 2 m/s is "
