@@ -47,6 +47,7 @@ class Derived:
     fluid_depth: float
     v_ref: float
     diffusion_density: str = "rho"  # the density a diffusive term in drho/dt reads (Integrator.diffusion_density)
+    c0_from: str = ""  # what set c0, for explain: 'eos.c0', or c0_factor x v_ref and where v_ref came from
 
     def as_attrs(self) -> dict[str, float]:
         return {f"derived_{k}": float(v) for k, v in self.__dict__.items() if not isinstance(v, str)}
@@ -112,8 +113,15 @@ def configure(sim: "Simulation") -> None:
     place_probes(sim, poly, h, depth)
     g = sim.scene["gravity"]
     wall_speed, moving = wall_peak_speed(sim, poly)
-    v_ref = sim.fluid["v_max"] or max(math.sqrt(2.0 * max(g, 1e-12) * depth), wall_speed)
+    v_gravity = math.sqrt(2.0 * max(g, 1e-12) * depth)
+    v_ref = sim.fluid["v_max"] or max(v_gravity, wall_speed)
     c0 = sim.plugins["eos"].sound_speed(v_ref)
+    if sim.plugins["eos"].p.get("c0", 0.0) > 0:
+        c0_from = "eos.c0"
+    else:
+        where = ("fluid.v_max" if sim.fluid["v_max"] else f"the walls' peak speed ({moving})" if wall_speed > v_gravity
+                 else f"sqrt(2 g h), h = {depth:.4g} m" + (f"; the walls' peak speed {wall_speed:.3g} m/s" if wall_speed else ""))
+        c0_from = f"{c0 / v_ref:g} x v_ref = {v_ref:.4g} m/s, from {where}"
     check_sound_speed(sim, c0, wall_speed, moving)
     rho0 = sim.fluid["rho0"]
     nu = sim.fluid["nu"]
@@ -122,6 +130,7 @@ def configure(sim: "Simulation") -> None:
         dx=dx, h=h, support=kernel.support * h, mass=rho0 * dx**sim.dim, rho0=rho0, c0=c0,
         b=sim.plugins["eos"].stiffness(rho0, c0), nu=nu, nu_eff=visc.kinematic(nu, c0, h), gravity=g,
         fluid_depth=depth, v_ref=v_ref, diffusion_density=sim.plugins["integrator"].diffusion_density,
+        c0_from=c0_from,
     )
     check_step_count(sim)
     check_start_in_band(sim)

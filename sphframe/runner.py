@@ -236,7 +236,8 @@ def explain(cfg: dict[str, Any]) -> str:
     """The graph of ``cfg`` as text, without running."""
     sim = Simulation.build(cfg)
     head = (f"scene {sim.scene['name']}: {sim.state.n_fluid} fluid + {sim.n_wall} wall particles, "
-            f"dx = {sim.derived.dx:g} m, h = {sim.derived.h:.4g} m, c0 = {sim.derived.c0:.3g} m/s\n")
+            f"dx = {sim.derived.dx:g} m, h = {sim.derived.h:.4g} m, c0 = {sim.derived.c0:.3g} m/s "
+            f"({sim.derived.c0_from})\n")
     if sim.serial_loops:
         parallel = [p.name for p in sim.passes.values() if not p.serial]
         head += ("one thread (run.threads, $SPHFRAME_THREADS): neighbour passes compiled serial"

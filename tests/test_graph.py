@@ -104,6 +104,8 @@ def test_explain_prints_the_graph_without_running(tmp_path) -> None:
     assert "simulation graph" in res.stdout
     assert "neighbour_search" in res.stdout and "why:" in res.stdout
     assert "wall_motion" not in res.stdout
+    # what sets c0: 10 x sqrt(2 g h) for the still tank's 0.2 m of water at rest
+    assert "c0 = 19.8 m/s (10 x v_ref = 1.981 m/s, from sqrt(2 g h), h = 0.2 m)" in res.stdout
     assert not (out / "sim.nc").exists()
 
 
