@@ -228,6 +228,12 @@ def main(argv: list[str] | None = None) -> None:
                     "(interleaved), and give each ratio's range over the rounds (default 1)")
     ap.add_argument("--scaling-member", choices=list(SCALING), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    for flag, value, least in (("--steps", args.steps, 1), ("--threads", args.threads, 0),
+                               ("--rounds", args.rounds, 1), ("--repeat", args.repeat, 1)):
+        if value < least:
+            ap.error(f"{flag} = {value}; allowed: {least} or more")
+    if args.threads > numba.config.NUMBA_NUM_THREADS:
+        ap.error(f"--threads = {args.threads}; allowed: 0 (all cores) to {numba.config.NUMBA_NUM_THREADS}, the cores numba has")
     if args.threads > 0:
         numba.set_num_threads(args.threads)
     if args.scaling_member:

@@ -271,6 +271,28 @@ def check_key(cfg: DictConfig, arg: str, where_swept: str = "") -> None:
         node, path = node[part], path + [part]
 
 
+def check_run_folders(args: list[str]) -> None:
+    """``hydra.run.dir=DIR`` (a run) or ``hydra.sweep.dir=DIR`` (a sweep) must be a folder this process
+    can make: Hydra makes it before the app starts, and a folder under a file or in a place it cannot
+    write ended in a FileNotFoundError trace from Hydra."""
+    import os
+
+    from sphframe.registry import ConfigError
+    from sphframe.schema import check_output_dir
+
+    multirun = bool({"-m", "--multirun"} & set(args))
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    for arg in args:
+        name, sep, value = arg.partition("=")
+        if sep and name.lstrip("+") == key and value and "${" not in value:
+            check_output_dir(value, key)
+            try:
+                os.makedirs(value, exist_ok=True)
+            except OSError as err:
+                raise ConfigError(f"{key} = {value!r} cannot be made ({err.strerror}); allowed: a folder you can "
+                                  f"write to") from err
+
+
 def main() -> None:
     """``sphframe [overrides]`` runs; ``sphframe resume DIR`` continues DIR from its last checkpoint;
     ``sphframe plugins [KIND | KIND/NAME ...]`` lists the registered plugins with their parameters."""
@@ -282,6 +304,7 @@ def main() -> None:
     guarded(lambda: check_group_choices(sys.argv[1:]))
     guarded(lambda: check_override_keys(sys.argv[1:]))
     guarded(lambda: warn_of_wrong_sweep_members(sys.argv[1:]))
+    guarded(lambda: check_run_folders(sys.argv[1:]))  # last: it makes the folder, which a typo should not leave
     if len(sys.argv) >= 2 and sys.argv[1] == "resume":
         if len(sys.argv) != 3:
             print("usage: sphframe resume RUN_DIR", file=sys.stderr)
@@ -291,6 +314,10 @@ def main() -> None:
         guarded(lambda: runner.resume_run(sys.argv[2]))
         return
     app()
+    from sphframe.sweep import LAST_SWEEP_UNFINISHED
+
+    if LAST_SWEEP_UNFINISHED and LAST_SWEEP_UNFINISHED[0] > 0:  # a sweep's members each ran; say that some failed
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -175,16 +175,16 @@ def check_memory(dx: float, fluid_area: float, box_width: float, box_height: flo
     )
 
 
-def check_output_dir(path: str) -> None:
-    """The run folder must be writable before any compute."""
+def check_output_dir(path: str, key: str = "hydra.run.dir") -> None:
+    """The run folder (or the sweep folder, ``key``) must be writable before any compute."""
     probe = path
     while probe and not os.path.exists(probe):
         probe = os.path.dirname(probe)
     if probe and not os.path.isdir(probe):
-        raise ConfigError(f"hydra.run.dir = {path!r} lies under the file {probe!r}, not a folder; "
+        raise ConfigError(f"{key} = {path!r} lies under the file {probe!r}, not a folder; "
                           f"allowed: a folder you can write to")
     if probe and not os.access(probe, os.W_OK):
-        raise ConfigError(f"hydra.run.dir = {path!r} is not writable; allowed: a folder you can write to")
+        raise ConfigError(f"{key} = {path!r} is not writable; allowed: a folder you can write to")
 
 
 def least_frames(t_end: float, output_dt: float, largest_step: float) -> int:

@@ -718,6 +718,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.rounds < 1:
         ap.error(f"--rounds = {args.rounds}; allowed: 1 or more")
+    if args.threads < 0:
+        ap.error(f"--threads = {args.threads}; allowed: 0 (all cores) or more")
     own: dict[str, list[str]] = {}
     for name, *overrides in args.variant:
         if name in own:

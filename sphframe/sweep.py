@@ -222,6 +222,20 @@ except ImportError:  # pragma: no cover - hydra-core < 1.1
     Callback = object  # type: ignore[misc,assignment]
 
 
+# the members of the last sweep in this process that failed or left no record (SweepSummary sets it;
+# sphframe.cli.main exits non-zero on it)
+LAST_SWEEP_UNFINISHED: list[int] = []
+
+
+def unfinished(sweep_dir: str, this_sweep: str = "") -> int:
+    """How many members of the sweep failed or left no record (the summary's 'failed' and 'without a
+    record' counts)."""
+    records = [r for r in collect(sweep_dir) if not this_sweep or r.get("sweep_id") == this_sweep]
+    seen = {os.path.abspath(r.get("dir", "")) for r in collect(sweep_dir)}
+    missing = [p for p in Path(sweep_dir).rglob(".hydra") if os.path.abspath(p.parent) not in seen]
+    return sum(r.get("status") == "failed" for r in records) + len(missing)
+
+
 class SweepSummary(Callback):  # type: ignore[misc,valid-type]
     """Hydra callback: marks the sweep's start (``sweep.json``) and prints :func:`summary` at its end
     (also into ``sweep_summary.txt`` in the sweep folder)."""
@@ -238,6 +252,7 @@ class SweepSummary(Callback):  # type: ignore[misc,valid-type]
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = str(config.hydra.sweep.dir)
         text = summary(sweep_dir, self.id or sweep_id(sweep_dir))
+        LAST_SWEEP_UNFINISHED[:] = [unfinished(sweep_dir, self.id or sweep_id(sweep_dir))]
         print(text, file=sys.stderr, flush=True)
         try:
             Path(sweep_dir, "sweep_summary.txt").write_text(text + "\n")

@@ -74,3 +74,18 @@ def test_repeat_runs_the_cases_round_by_round(capsys) -> None:
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(r["case"], r["round"]) for r in rows] == [("still_tank", 1), ("still_tank_improved", 1),
                                                          ("still_tank", 2), ("still_tank_improved", 2)]
+
+
+@pytest.mark.parametrize("flags,message", [
+    (["--steps", "-5"], "--steps = -5; allowed: 1 or more"),  # went on to a ConfigError traceback (run.max_steps)
+    (["--steps", "0"], "--steps = 0; allowed: 1 or more"),  # printed nothing
+    (["--repeat", "0"], "--repeat = 0; allowed: 1 or more"),
+    (["--threads", "-3"], "--threads = -3; allowed: 0 or more"),
+    (["--threads", "99999"], "--threads = 99999; allowed: 0 (all cores) to "),  # numba's ValueError before
+])
+def test_bad_flags_stop_before_any_case_with_what_is_allowed(capsys, flags, message) -> None:
+    from sphframe import bench
+
+    with pytest.raises(SystemExit) as info:
+        bench.main([*flags, "--cases", "still_tank"])
+    assert info.value.code == 2 and message in capsys.readouterr().err

@@ -111,6 +111,21 @@ def test_cli_reports_config_error_and_exits_2(tmp_path) -> None:
     assert not (out / "sim.nc").exists()
 
 
+@pytest.mark.parametrize("multirun", [False, True], ids=["run", "sweep"])
+def test_a_run_folder_that_cannot_be_made_stops_before_hydra(tmp_path, multirun: bool) -> None:
+    """hydra.run.dir (or, for a sweep, hydra.sweep.dir) under a file: Hydra makes the folder before the
+    app starts and ended with a FileNotFoundError trace (exit 1); now exit 2, with the key, the value and
+    what is allowed (sphframe.cli.check_run_folders)."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    res = subprocess.run([sys.executable, "-m", "sphframe", *(["-m"] if multirun else []), "scene=still_tank",
+                          f"{key}={blocker / 'run'}"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert f"{key} = '{blocker / 'run'}' lies under the file '{blocker}', not a folder; allowed: a folder" in res.stderr
+    assert "Traceback" not in res.stderr and blocker.read_text() == "not a folder"
+
+
 GROUP_TYPOS = [
     # (overrides, expected message): a config group option that does not exist, as a newcomer types it
     (["kernel=quintc"], r"kernel = 'quintc' is not a kernel config; allowed: cubic_spline, quintic_spline, "

@@ -238,6 +238,16 @@ def test_timing_rounds_keep_each_member_s_least_time(tmp_path, monkeypatch) -> N
         study.main(["accuracy", "--out", str(tmp_path), "--rounds", "0"])
 
 
+def test_a_negative_thread_count_stops_the_study_before_any_member(tmp_path, capsys) -> None:
+    """--threads -2 ran the whole study on every core (session 50's search of the commands' flags)."""
+    from sphframe import study
+
+    with pytest.raises(SystemExit) as info:
+        study.main(["accuracy", "--quick", "--out", str(tmp_path), "--threads", "-2"])
+    assert info.value.code == 2 and "--threads = -2; allowed: 0 (all cores) or more" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
 C0X2 = {"traditional/c0x2": ["method=traditional", "eos.c0_factor=20"]}
 
 

@@ -149,11 +149,13 @@ def test_submitit_local_2x2(tmp_path):
 
 
 def test_failing_members_do_not_stop_the_others(tmp_path):
-    """fill ratio 1.5 is a configuration error; dt_fixed = 2 ms (10x too large) is stopped by the guard."""
+    """fill ratio 1.5 is a configuration error; dt_fixed = 2 ms (10x too large) is stopped by the guard.
+    The others run, and the sweep command then exits 1, so a script sees that members failed (it exited 0
+    until session 50; a sweep whose members all complete exits 0, test_joblib_2x2_writes_four_members)."""
     d = tmp_path / "sweep"
     res = multirun(d, "scene=still_tank", "method=traditional", "run.dx=0.025", "run.t_end=0.05",
                    "run.progress=false", "scene.fill_ratio=0.5,1.5", "integrator.dt_fixed=0,0.002")
-    assert res.returncode == 0, res.stderr[-3000:]
+    assert res.returncode == 1, res.stderr[-3000:]
     # the two members with fill ratio 1.5 are named before any member runs (sphframe.cli.wrong_sweep_members)
     warnings = res.stderr.split("sphframe: scene still_tank")[0]
     assert warnings.count("sphframe: warning: configuration error: scene.fill_ratio = 1.5 is out of bounds") == 2
