@@ -113,9 +113,11 @@ RAMP = Param("ramp_time", float, 0.0, "duration of a smooth (1 - cos) ramp-up of
 
 def impulsive_start_hint(exc: "Excitation", check: str, rate: str) -> str:
     """An energy stop of a periodic excitation with no ramp: q = A sin(w t) starts at its full rate A w
-    against water at rest, an impulsive start. A roll about an axis 2.5 m from case 1's tank stopped on
-    the energy check at step 11 (the improved preset; the floor falls away at 0.87 m/s and the walls'
-    interpolated pressure keeps pushing), and ran 1 s with excitation.ramp_time = one period (session 50)."""
+    against water at rest, an impulsive start. A roll about an axis 2.5 m from case 1's tank (its floor
+    falls away at 0.87 m/s) stopped on the energy check at step 11 with the improved preset, and ran 1 s
+    with excitation.ramp_time = one period (session 50). The energy comes from boundary=cdsbt's dummy
+    pressure, not its repulsive force: 0.84, 4.5 and 7.6 J/m above the budget in the first 1.8 ms at
+    c0_factor 10, 20 and 40 with traditional SPH on cdsbt walls, while the dynamic walls lose 1.2-4.4 J/m."""
     if not check.startswith("energy grew") or exc.p["ramp_time"] > 0 or not exc.moves:
         return ""
     return (f"excitation {exc.name!r} starts at its full {rate} against water at rest (excitation.ramp_time = 0), "
