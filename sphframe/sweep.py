@@ -197,15 +197,25 @@ def collect(sweep_dir: str) -> list[dict[str, Any]]:
     return records
 
 
-def summary(sweep_dir: str, this_sweep: str = "") -> str:
-    """What completed, was skipped and failed (and why) under ``sweep_dir``; with ``this_sweep`` only
-    the members of that sweep id. Members that left no record (a killed worker) are listed as missing
-    when ``.hydra`` exists without ``member.json``."""
-    records = [r for r in collect(sweep_dir) if not this_sweep or r.get("sweep_id") == this_sweep]
-    seen = {os.path.abspath(r.get("dir", "")) for r in collect(sweep_dir)}
+def tally(sweep_dir: str, this_sweep: str = "") -> tuple[dict[str, list[dict]], list[str]]:
+    """The member records under ``sweep_dir`` by status (complete, skipped, failed), with ``this_sweep``
+    only those of that sweep id, and the member folders (``.hydra`` without ``member.json``) that left
+    no record."""
+    every = collect(sweep_dir)
+    records = [r for r in every if not this_sweep or r.get("sweep_id") == this_sweep]
+    seen = {os.path.abspath(r.get("dir", "")) for r in every}
     missing = [str(p.parent) for p in sorted(Path(sweep_dir).rglob(".hydra"))
                if os.path.abspath(p.parent) not in seen]
     by = {s: [r for r in records if r.get("status") == s] for s in ("complete", "skipped", "failed")}
+    return by, missing
+
+
+def summary(sweep_dir: str, this_sweep: str = "",
+            counted: tuple[dict[str, list[dict]], list[str]] | None = None) -> str:
+    """What completed, was skipped and failed (and why) under ``sweep_dir``; with ``this_sweep`` only
+    the members of that sweep id. Members that left no record (a killed worker) are listed as missing
+    when ``.hydra`` exists without ``member.json``. ``counted``: the :func:`tally` already made."""
+    by, missing = counted or tally(sweep_dir, this_sweep)
     lines = [f"sphframe sweep {sweep_dir}: {len(by['complete'])} complete, {len(by['skipped'])} skipped "
              f"(already complete), {len(by['failed'])} failed, {len(missing)} without a record"]
     for r in by["failed"]:
@@ -227,15 +237,6 @@ except ImportError:  # pragma: no cover - hydra-core < 1.1
 LAST_SWEEP_UNFINISHED: list[int] = []
 
 
-def unfinished(sweep_dir: str, this_sweep: str = "") -> int:
-    """How many members of the sweep failed or left no record (the summary's 'failed' and 'without a
-    record' counts)."""
-    records = [r for r in collect(sweep_dir) if not this_sweep or r.get("sweep_id") == this_sweep]
-    seen = {os.path.abspath(r.get("dir", "")) for r in collect(sweep_dir)}
-    missing = [p for p in Path(sweep_dir).rglob(".hydra") if os.path.abspath(p.parent) not in seen]
-    return sum(r.get("status") == "failed" for r in records) + len(missing)
-
-
 class SweepSummary(Callback):  # type: ignore[misc,valid-type]
     """Hydra callback: marks the sweep's start (``sweep.json``) and prints :func:`summary` at its end
     (also into ``sweep_summary.txt`` in the sweep folder)."""
@@ -251,8 +252,9 @@ class SweepSummary(Callback):  # type: ignore[misc,valid-type]
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = str(config.hydra.sweep.dir)
-        text = summary(sweep_dir, self.id or sweep_id(sweep_dir))
-        LAST_SWEEP_UNFINISHED[:] = [unfinished(sweep_dir, self.id or sweep_id(sweep_dir))]
+        by, missing = counted = tally(sweep_dir, self.id or sweep_id(sweep_dir))
+        text = summary(sweep_dir, counted=counted)
+        LAST_SWEEP_UNFINISHED[:] = [len(by["failed"]) + len(missing)]
         print(text, file=sys.stderr, flush=True)
         try:
             Path(sweep_dir, "sweep_summary.txt").write_text(text + "\n")
