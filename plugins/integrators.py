@@ -86,9 +86,13 @@ class Integrator(Plugin):
         """The integrator's own state besides the particle fields (saved in checkpoints)."""
         return {}
 
+    def step_limits(self, h: float, c0: float, nu: float) -> dict[str, float]:
+        """Each bound above every time step the run can take (s), by what sets it; {} where none is known."""
+        return {}
+
     def largest_step(self, h: float, c0: float, nu: float) -> float:
-        """A bound above every time step the run can take (s); inf where none is known."""
-        return math.inf
+        """The least of :meth:`step_limits`; inf where none is known."""
+        return min(self.step_limits(h, c0, nu).values(), default=math.inf)
 
     def start_levels(self, f: dict) -> None:
         """Every level in ``fields`` a copy of the field it starts as (a start from the lattice, and the
@@ -111,16 +115,17 @@ class AdaptiveStep(Integrator):
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
         return {"vmax2": self.vmax2, "amax2": self.amax2}
 
-    def largest_step(self, h: float, c0: float, nu: float) -> float:
-        """dt_fixed, or min(C_cfl h / c0, C_v h^2 / nu, dt_max): |v|max >= 0 and the force limit only
+    def step_limits(self, h: float, c0: float, nu: float) -> dict[str, float]:
+        """dt_fixed, or C_cfl h / c0, C_v h^2 / nu and dt_max: |v|max >= 0 and the force limit only
         shorten the step of :meth:`next_dt`."""
         p = self.p
         if p["dt_fixed"] > 0:
-            return float(p["dt_fixed"])
-        dt = p["cfl"] * h / c0
+            return {f"integrator.dt_fixed = {p['dt_fixed']}": float(p["dt_fixed"])}
+        limits = {f"integrator.dt_max = {p['dt_max']}": float(p["dt_max"]),
+                  f"the acoustic limit C_cfl h / c0 at c0 = {c0:.4g} m/s": p["cfl"] * h / c0}
         if nu > 0:
-            dt = min(dt, p["viscous_factor"] * h * h / nu)
-        return min(dt, float(p["dt_max"]))
+            limits[f"the viscous limit C_v h^2 / nu at nu = {nu:.4g} m^2/s"] = p["viscous_factor"] * h * h / nu
+        return limits
 
     def next_dt(self, h: float, c0: float, nu: float) -> float:
         p = self.p

@@ -249,20 +249,17 @@ MAX_STEPS = 1e12
 
 
 def check_step_count(sim: "Simulation") -> None:
-    """The run must end in at most MAX_STEPS steps of the largest step it can take
-    (Integrator.largest_step): a dt_max of 1e-30 s, or a c0 of 1e30 m/s set by a wall's speed, never
-    ends, and the clock stops advancing once t + dt rounds to t."""
+    """The run must end in at most MAX_STEPS steps of the largest step it can take (the least of
+    Integrator.step_limits, named in the message): a dt_max of 1e-30 s, or a c0 of 1e30 m/s set by a
+    wall's speed, never ends, and the clock stops advancing once t + dt rounds to t."""
     d, t_end = sim.derived, sim.run_cfg["t_end"]
-    step = sim.plugins["integrator"].largest_step(d.h, d.c0, d.nu_eff)
+    limits = sim.plugins["integrator"].step_limits(d.h, d.c0, d.nu_eff)
+    if not limits:
+        return
+    binding = min(limits, key=limits.get)
+    step = limits[binding]
     if t_end / step <= MAX_STEPS:
         return
-    integ = sim.plugins["integrator"].p
-    limits = {f"integrator.dt_fixed = {integ.get('dt_fixed')}": integ.get("dt_fixed") or math.inf,
-              f"integrator.dt_max = {integ.get('dt_max')}": integ.get("dt_max", math.inf),
-              f"the acoustic limit C_cfl h / c0 at c0 = {d.c0:.4g} m/s": integ.get("cfl", math.inf) * d.h / d.c0,
-              f"the viscous limit C_v h^2 / nu at nu = {d.nu_eff:.4g} m^2/s":
-                  integ.get("viscous_factor", math.inf) * d.h * d.h / d.nu_eff if d.nu_eff > 0 else math.inf}
-    binding = min(limits, key=limits.get) if not integ.get("dt_fixed") else next(iter(limits))
     raise ConfigError(
         f"run.t_end = {t_end} takes at least {t_end / step:.3g} steps of at most {step:.3g} s, set by {binding}; "
         f"allowed: at most {MAX_STEPS:.0e} steps, a largest step of at least {t_end / MAX_STEPS:.3g} s here"
