@@ -14,6 +14,7 @@ written alone cost 2.7 ms on case 2 with its tank loads, 9 % of the run, session
 """
 from __future__ import annotations
 
+import math
 import os
 import resource
 from typing import Any
@@ -50,6 +51,24 @@ SAMPLE_BLOCK = 512  # probe samples held in memory between writes (a few kB per 
 
 class OutputError(RuntimeError):
     """Writing the output failed (disk full, permissions); what was written stays readable."""
+
+
+def disk_room(folder: str, file_size: float = 0.0) -> tuple[float, str]:
+    """(bytes, what bounds them) a file of ``file_size`` bytes in ``folder`` (or its nearest existing
+    parent) may still grow by: the disk's free space, or this process's file-size limit where smaller;
+    the free space is inf where the disk cannot be asked."""
+    probe = os.path.abspath(folder)
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    try:
+        st = os.statvfs(probe)
+        free = float(st.f_bavail * st.f_frsize)
+    except OSError:
+        free = math.inf
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit == resource.RLIM_INFINITY or limit - file_size >= free:
+        return free, "the disk"
+    return float(limit - file_size), "the file-size limit of this process"
 
 
 class NetCDFWriter:
@@ -190,14 +209,8 @@ class NetCDFWriter:
         a file it could not finish writing unreadable, so a frame is only written when its bytes, twice
         over, plus 1 MiB for the file's own bookkeeping, fit."""
         need = 2 * nbytes + (1 << 20)
-        folder = os.path.dirname(os.path.abspath(self.path))
-        st = os.statvfs(folder)
-        free = st.f_bavail * st.f_frsize
-        size = os.path.getsize(self.path)
-        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-        room = free if limit == resource.RLIM_INFINITY else min(free, limit - size)
+        room, where = disk_room(os.path.dirname(os.path.abspath(self.path)), os.path.getsize(self.path))
         if room < need:
-            where = "the disk" if room == free else "the file-size limit of this process"
             raise OutputError(f"no room for frame {self.frames} in {self.path}: {room / 1e6:.2f} MB left on {where}, "
                               f"a frame needs about {nbytes / 1e6:.2f} MB; the {self.frames} frames written so far "
                               f"are kept and readable")

@@ -10,7 +10,8 @@ import numpy as np
 import yaml
 
 from sphframe import checkpoint, provenance
-from sphframe.output import ENERGY_SERIES, FRAME_BYTES_PER_PARTICLE, LOAD_SERIES, NetCDFWriter, append_attrs
+from sphframe.output import (ENERGY_SERIES, FRAME_BYTES_PER_PARTICLE, LOAD_SERIES, NetCDFWriter, append_attrs,
+                              disk_room)
 from sphframe.relax import RELAX_E_FOLDS
 from sphframe.run_folder import SIM_FILE, FolderLock, check_no_result
 from sphframe.schema import check_output_dir, check_output_fits
@@ -86,7 +87,7 @@ def run(cfg: dict[str, Any], out_dir: str, log: Callable[[str], None] | None = N
         d = sim.derived
         check_output_fits(sim.run_cfg["t_end"], sim.run_cfg["output_dt"],
                           sim.plugins["integrator"].largest_step(d.h, d.c0, d.nu_eff), sim.state.n,
-                          sim.state.n * FRAME_BYTES_PER_PARTICLE, out_dir)
+                          sim.state.n * FRAME_BYTES_PER_PARTICLE, out_dir, disk_room(out_dir)[0])
     if not (sim.run_cfg["output"] or resume):
         return _run_built(sim, cfg, out_dir, log, resume, attrs)
     with FolderLock(out_dir):

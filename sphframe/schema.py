@@ -196,31 +196,12 @@ def least_frames(t_end: float, output_dt: float, largest_step: float) -> int:
     return 1 + math.ceil(times / max(per_step, 1))
 
 
-def disk_room(path: str) -> float | None:
-    """Bytes a file in the folder ``path`` (or its nearest existing parent) may grow to: the disk's free
-    space, or the process's file-size limit where smaller; None where neither can be read."""
-    import resource
-
-    probe = os.path.abspath(path)
-    while not os.path.exists(probe):
-        probe = os.path.dirname(probe)
-    try:
-        st = os.statvfs(probe)
-    except OSError:
-        return None
-    room = float(st.f_bavail * st.f_frsize)
-    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-    return room if limit == resource.RLIM_INFINITY else min(room, float(limit))
-
-
 def check_output_fits(t_end: float, output_dt: float, largest_step: float, particles: int, frame_bytes: int,
-                      path: str, room: float | None = None) -> None:
-    """The frames a run writes at the least (:func:`least_frames`, ``frame_bytes`` each) must fit the room
-    on the output's disk: a run.output_dt far too fine stops before any compute, not when the disk is
-    full hours in (the writer's own check then keeps what was written, sphframe/output.py)."""
-    room = disk_room(path) if room is None else room
-    if room is None:
-        return
+                      path: str, room: float) -> None:
+    """The frames a run writes at the least (:func:`least_frames`, ``frame_bytes`` each) must fit the
+    ``room`` on the output's disk (sphframe.output.disk_room): a run.output_dt far too fine stops before
+    any compute, not when the disk is full hours in (the writer's own check then keeps what was
+    written, sphframe/output.py)."""
     frames = least_frames(t_end, output_dt, largest_step)
     need = frames * float(frame_bytes)
     if need <= room:
