@@ -150,6 +150,12 @@ def gigabytes(n: float) -> str:
     return f"{gb:.3g} GB"
 
 
+def two_digits_up(x: float) -> float:
+    """``x`` > 0 rounded up to two significant digits (a bound a message allows: 7.63e-05 -> 7.7e-05)."""
+    scale = 10.0 ** (1 - math.floor(math.log10(x)))
+    return math.ceil(x * scale) / scale
+
+
 def check_memory(dx: float, fluid_area: float, box_width: float, box_height: float,
                  available: float | None = None) -> float:
     """dx must not be so fine that the run cannot fit in memory: stop before any particle is laid, with
@@ -166,8 +172,7 @@ def check_memory(dx: float, fluid_area: float, box_width: float, box_height: flo
     a = fluid_area * BYTES_PER_PARTICLE + box_width * box_height * BYTES_PER_LATTICE_POINT
     b = WALL_LAYERS_BOUND * 2.0 * (box_width + box_height) * BYTES_PER_PARTICLE
     finest = (b + math.hypot(b, 2.0 * math.sqrt(a) * math.sqrt(available))) / (2.0 * available)
-    scale = 10.0 ** (1 - math.floor(math.log10(finest)))  # two significant digits, rounded up
-    finest = math.ceil(finest * scale) / scale
+    finest = two_digits_up(finest)
     raise ConfigError(
         f"run.dx = {dx} is too fine for this machine's memory: a {box_width:.4g} m x {box_height:.4g} m tank at "
         f"this dx needs about {particles:.2g} particles and {gigabytes(need)}, with {gigabytes(available)} "
@@ -210,9 +215,7 @@ def check_output_fits(t_end: float, output_dt: float, largest_step: float, parti
     if fit < 1 or least_frames(t_end, t_end / fit, largest_step) * frame_bytes > room:
         allowed = "free space for at least two frames on that disk, or run.output=false"
     else:
-        coarsest = t_end / fit
-        scale = 10.0 ** (1 - math.floor(math.log10(coarsest)))  # two significant digits, rounded up
-        allowed = f"run.output_dt >= {math.ceil(coarsest * scale) / scale:.2g} s here, or run.output=false"
+        allowed = f"run.output_dt >= {two_digits_up(t_end / fit):.2g} s here, or run.output=false"
     counts = f"{frames:,} frames of {particles:,} particles".replace(",", " ")
     raise ConfigError(
         f"run.output_dt = {output_dt} writes at least {counts} to {t_end:g} s, {gigabytes(need)} in sim.nc, "
