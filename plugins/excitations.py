@@ -72,9 +72,9 @@ class Excitation(Plugin):
     def axis(self) -> tuple[float, float]:
         return (0.0, 0.0)
 
-    def reach(self) -> float:
-        """Largest translation (m), for sizing the domain."""
-        return 0.0
+    def reach(self) -> tuple[float, float]:
+        """Largest translation along x and along y (m), for sizing the domain."""
+        return (0.0, 0.0)
 
     def max_angle(self) -> float:
         return 0.0
@@ -201,8 +201,9 @@ class Translation(Excitation):
         ddd = _ramped_sine(t, self.p["amplitude"], self.p["period"], self.p["ramp_time"])[2]
         return (0.0, self.direction[0] * ddd, self.direction[1] * ddd)
 
-    def reach(self) -> float:
-        return self.p["amplitude"]
+    def reach(self) -> tuple[float, float]:
+        """A |e_x| and A |e_y| of the direction e: a sway widens the domain in x only."""
+        return (self.p["amplitude"] * abs(self.direction[0]), self.p["amplitude"] * abs(self.direction[1]))
 
     def stability_hint(self, check: str, selected: Sequence[str] = ()) -> str:
         return impulsive_start_hint(self, check, f"speed A omega = {self.peak_rates()[1]:.4g} m/s")
@@ -296,8 +297,9 @@ class Table(Excitation):
     def max_angle(self) -> float:
         return float(np.abs(self.values).max()) if self.p["quantity"] == "angle" else 0.0
 
-    def reach(self) -> float:
-        return 0.0 if self.p["quantity"] == "angle" else float(np.abs(self.values).max())
+    def reach(self) -> tuple[float, float]:
+        q, largest = self.p["quantity"], float(np.abs(self.values).max())
+        return (largest if q == "x" else 0.0, largest if q == "y" else 0.0)
 
     def peak_rates(self) -> tuple[float, float]:
         rate = float(np.abs(self.rates).max())

@@ -184,7 +184,7 @@ def check_sound_speed(sim: "Simulation", c0: float, wall_speed: float, moving: s
 
 def swept_box(sim: "Simulation", xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """(lo, hi) corners of the box that holds the points ``xy`` (tank coordinates) at every pose the
-    excitation gives them (its angle range sampled at 9 angles, its largest translation), ``margin``
+    excitation gives them (its angle range sampled at 9 angles, its largest translation along each axis), ``margin``
     round it, room above an open top, and exactly one period in x for a periodic geometry: the
     neighbour grid's domain."""
     exc, geom = sim.plugins["excitation"], sim.plugins["geometry"]
@@ -196,8 +196,9 @@ def swept_box(sim: "Simulation", xy: np.ndarray, margin: float) -> tuple[np.ndar
             pts.append(np.stack([ox + c * (xy[:, 0] - ox) - s * (xy[:, 1] - oy),
                                  oy + s * (xy[:, 0] - ox) + c * (xy[:, 1] - oy)], axis=1))
     allp = np.concatenate(pts)
-    lo = allp.min(axis=0) - exc.reach() - margin
-    hi = allp.max(axis=0) + exc.reach() + margin
+    reach = np.asarray(exc.reach())
+    lo = allp.min(axis=0) - reach - margin
+    hi = allp.max(axis=0) + reach + margin
     if geom.open_edges() and not sim.period_x > 0:  # a periodic geometry's open edges are its seams
         hi[1] += geom.height
     if sim.period_x > 0:  # the box spans exactly one period in x
@@ -233,7 +234,7 @@ def check_neighbour_grid(sim: "Simulation", poly: np.ndarray, dx: float, support
     exc = sim.plugins["excitation"]
     fits = max(room, 0.0) / GRID_BYTES_PER_CELL * cell * cell
     motion = ([f"angles up to {exc.max_angle():g} rad about ({exc.axis()[0]:.4g}, {exc.axis()[1]:.4g}) m"]
-              if exc.max_angle() > 0 else []) + ([f"translations up to {exc.reach():.4g} m"] if exc.reach() > 0 else [])
+              if exc.max_angle() > 0 else []) + ([f"translations up to {max(exc.reach()):.4g} m"] if max(exc.reach()) > 0 else [])
     raise ConfigError(
         f"excitation {exc.name!r} sweeps the tank over a {size[0]:.4g} m x {size[1]:.4g} m box ({', '.join(motion)}), "
         f"and the neighbour grid over it needs {cells:.3g} cells of {cell:.3g} m, "

@@ -56,6 +56,20 @@ def test_translations_move_along_their_axis(name: str, axis: int) -> None:
     assert acc[axis - 1] == pytest.approx(-(2 * math.pi) ** 2 * d, rel=1e-12)  # closed form, not a difference
 
 
+@pytest.mark.parametrize("name,widened", [("sway", 0), ("heave", 1)])
+def test_a_translation_widens_the_domain_along_its_axis_only(config, name: str, widened: int) -> None:
+    """The neighbour grid's box (configure.swept_box) holds every pose of the tank: a translation of
+    amplitude A widens it by A on both sides along its own axis and not at all across it (until
+    session 51 it widened both axes by A: a sway of 0.3 m grew the grid 0.6 m in height too)."""
+    still = Simulation.build(config("scene=case1", f"excitation={name}", "excitation.amplitude=0", "run.dx=0.02",
+                                    "run.output=false")).domain
+    moved = Simulation.build(config("scene=case1", f"excitation={name}", "excitation.amplitude=0.3",
+                                    "run.dx=0.02", "run.output=false")).domain
+    lo, hi = np.array(moved[:2]) - np.array(still[:2]), np.array(moved[2:]) - np.array(still[2:])
+    assert lo[widened] == pytest.approx(-0.3, abs=1e-9) and hi[widened] == pytest.approx(0.3, abs=1e-9)
+    assert lo[1 - widened] == pytest.approx(0.0, abs=1e-9) and hi[1 - widened] == pytest.approx(0.0, abs=1e-9)
+
+
 def test_table_interpolates_a_measured_angle(tmp_path) -> None:
     t = np.linspace(0, 3, 3001)
     theta = 0.1 * np.sin(2 * math.pi * t / 1.517)
