@@ -58,7 +58,8 @@ def verlet_update(x, y, u, v, rho, u_old, v_old, rho_old, ax, ay, drho, kind, dt
 
 
 STEP_PARAMS = (
-    Param("cfl", float, 0.2, "acoustic Courant number C_cfl", low=0.01, high=1.0),
+    Param("cfl", float, 0.2, "acoustic Courant number C_cfl (the schemes held the still tank to 0.3-0.8: "
+          "docs/stability.md)", low=0.01, high=1.0),
     Param("force_factor", float, 0.25, "force limit factor C_f", low=0.01, high=1.0),
     Param("viscous_factor", float, 0.125, "viscous limit factor C_v", low=0.01, high=0.5),
     Param("dt_max", float, 1e-3, "largest time step (s)", low=0.0, low_open=True),
@@ -94,6 +95,11 @@ class Integrator(Plugin):
         """The least of :meth:`step_limits`; inf where none is known."""
         return min(self.step_limits(h, c0, nu).values(), default=math.inf)
 
+    def courant_hint(self, h: float, c0: float, kernel: str) -> str:
+        """What is known about this scheme's step against its measured stability bound (a run the guard
+        stopped); '' when the step is within it or nothing was measured."""
+        return ""
+
     def start_levels(self, f: dict) -> None:
         """Every level in ``fields`` a copy of the field it starts as (a start from the lattice, and the
         clock's start after a relaxed start)."""
@@ -126,6 +132,37 @@ class AdaptiveStep(Integrator):
         if nu > 0:
             limits[f"the viscous limit C_v h^2 / nu at nu = {nu:.4g} m^2/s"] = p["viscous_factor"] * h * h / nu
         return limits
+
+    held_courant: dict[str, tuple[float, float]] = {}
+    """Per kernel, the largest Courant number C = dt c0 / h (in steps of 0.05 from 0.25) at which the scheme
+    held the still tank at rest for 4 s with traditional and with improved SPH (scene=still_tank, dx =
+    10 mm, h = 1.2 dx, integrator.cfl = C; the next 0.05 up stopped on the energy guard, except Verlet's
+    improved quintic, which held the largest tried, 0.8; session 51,
+    docs/stability.md, "How long a step each scheme holds")."""
+
+    def courant(self, h: float, c0: float) -> tuple[float, str]:
+        """The step's Courant number C = dt c0 / h and the key that sets it: dt_fixed c0 / h, or C_cfl
+        (the adaptive step's largest; |v| and the force limit only shorten it)."""
+        p = self.p
+        if p["dt_fixed"] > 0:
+            return p["dt_fixed"] * c0 / h, f"integrator.dt_fixed = {p['dt_fixed']:g} s"
+        return float(p["cfl"]), f"integrator.cfl = {p['cfl']:g}"
+
+    def courant_hint(self, h: float, c0: float, kernel: str) -> str:
+        """A step above the least Courant number this scheme held with ``kernel`` (:attr:`held_courant`)
+        names it, both bounds, and a step that stays below them."""
+        if kernel not in self.held_courant:
+            return ""
+        traditional, improved = self.held_courant[kernel]
+        courant, key = self.courant(h, c0)
+        if courant <= traditional:
+            return ""
+        below = (f"integrator.dt_fixed <= {traditional * h / c0:.3g} s" if self.p["dt_fixed"] > 0
+                 else f"integrator.cfl <= {traditional:g}")
+        return (f"the step's Courant number dt c0 / h is {courant:.3g} ({key}, h = {h:.4g} m, c0 = {c0:.4g} m/s), "
+                f"above {traditional:g}, the largest at which integrator {self.name!r} with kernel {kernel!r} held "
+                f"the still tank at rest for 4 s with traditional SPH ({improved:g} with improved SPH; "
+                f"docs/stability.md); {below} stays below it")
 
     def next_dt(self, h: float, c0: float, nu: float) -> float:
         p = self.p
@@ -161,6 +198,7 @@ class Verlet(AdaptiveStep):
     """
 
     name = "verlet"
+    held_courant = {"cubic_spline": (0.55, 0.7), "wendland_c2": (0.4, 0.65), "quintic_spline": (0.45, 0.8)}
     params = STEP_PARAMS + (Param("euler_every", int, 40, "an Euler step every N steps", low=1, high=1000),)
     fields = {"u_old": "u", "v_old": "v", "rho_old": "rho"}
     diffusion_density = "rho_old"
@@ -272,6 +310,7 @@ class Symplectic(AdaptiveStep):
     """
 
     name = "symplectic"
+    held_courant = {"cubic_spline": (0.3, 0.4), "wendland_c2": (0.3, 0.4), "quintic_spline": (0.35, 0.5)}
     fields = {"x_n": "x", "y_n": "y", "u_n": "u", "v_n": "v", "rho_n": "rho"}
     evaluations = 2
 

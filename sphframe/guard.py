@@ -223,8 +223,9 @@ class Guard:
         return None
 
     def describe(self, v: Violation, out: str, initial: bool = False) -> str:
-        """What went wrong, where and when, where the last good state is, and the selected plugins'
-        hints; ``initial``: found in the state the run starts from, before any step or frame."""
+        """What went wrong, where and when, where the last good state is, and the hints: the integrator's
+        on a step above its measured stability bound, then the selected plugins'; ``initial``: found in
+        the state the run starts from, before any step or frame."""
         st = self.sim.state
         f = st.fields
         t_good, step_good, _ = self.saved_time
@@ -237,7 +238,9 @@ class Guard:
         stage = f" after stage '{v.stage}'" if v.stage else ""
         plugins = self.sim.selected_plugins()
         names = [pl.name for pl in plugins]
-        hints = [h for h in (pl.stability_hint(v.check, names) for pl in plugins) if h]
+        d = self.sim.derived
+        step = self.sim.plugins["integrator"].courant_hint(d.h, d.c0, self.sim.plugins["kernel"].name)
+        hints = [h for h in (step, *(pl.stability_hint(v.check, names) for pl in plugins)) if h]
         if initial:
             when = (f"at t = {v.t:.6g} s, in the initial state: no step was taken and no frame written to "
                     f"{out}.")

@@ -16,8 +16,9 @@ def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path
     symplectic integrator the guard replays the step's plan (Simulation.step_plan), the stages before the
     integrator twice, and names one of its stages. The energy check, which sees the same blow-up first
     (session 35), is off here so that the particle checks are the ones tested; with it on, it stops the
-    run no later and names the fluid as a whole, without the Verlet plugin's hint (the still tank has
-    artificial viscosity)."""
+    run no later and names the fluid as a whole, with the integrator's hint that the step is above its
+    measured bound (tests/test_courant.py) and without the Verlet plugin's Euler-step hint (the still
+    tank has artificial viscosity)."""
     from sphframe import runner
 
     run_cfg = ("scene=still_tank", f"integrator={integrator}", "integrator.dt_fixed=0.002", "run.t_end=1.0",
@@ -46,7 +47,8 @@ def test_a_time_step_far_too_large_stops_the_run_with_a_message(config, tmp_path
     first = str(energy.value)
     assert first.startswith("stability guard: energy grew: ") and "the fluid as a whole" in first
     assert int(first.split(", step ")[1].split(" ")[0]) <= int(msg.split(", step ")[1].split(" ")[0])
-    assert "Hint:" not in first
+    assert "Hint: the step's Courant number dt c0 / h is 3.3 (integrator.dt_fixed = 0.002 s" in first
+    assert "Euler step" not in first
 
 
 def test_no_frame_holds_a_state_the_guard_has_not_passed(config, tmp_path) -> None:
