@@ -115,9 +115,13 @@ def impulsive_start_hint(exc: "Excitation", check: str, rate: str) -> str:
     """An energy stop of a periodic excitation with no ramp: q = A sin(w t) starts at its full rate A w
     against water at rest, an impulsive start. A roll about an axis 2.5 m from case 1's tank (its floor
     falls away at 0.87 m/s) stopped on the energy check at step 11 with the improved preset, and ran 1 s
-    with excitation.ramp_time = one period (session 50). The energy comes from boundary=cdsbt's dummy
-    pressure, not its repulsive force: 0.84, 4.5 and 7.6 J/m above the budget in the first 1.8 ms at
-    c0_factor 10, 20 and 40 with traditional SPH on cdsbt walls, while the dynamic walls lose 1.2-4.4 J/m."""
+    with excitation.ramp_time = one period (session 50). The energy comes from boundary=cdsbt's
+    non-attractive clamp (session 51, docs/stability.md "The impulsive start's energy"): the falling
+    floor stretches the bottom rows into tension, and on a pair that opens the clamp makes the dummy
+    push the leaving particle off as hard as its tension pulls, so the stretch is never paid for
+    (+1.9 of the +1.94 J/m the dummies' force put in over 1.8 ms came from clamped pairs). A clamp on
+    closing pairs only removed the gain but stopped the low fill's improved hard case (0.66 rho0), so
+    the clamp stays and the hint names the ramp."""
     if not check.startswith("energy grew") or exc.p["ramp_time"] > 0 or not exc.moves:
         return ""
     return (f"excitation {exc.name!r} starts at its full {rate} against water at rest (excitation.ramp_time = 0), "

@@ -99,3 +99,35 @@ def test_normal_profile_pushes_a_particle_past_the_wall_line_back(config) -> Non
     _, ay, expected = repulsion_along_the_floor(config, "radial", -0.2)
     np.testing.assert_allclose(ay, expected, rtol=1e-9)
     assert (ay < 0).all()
+
+
+def impulsive_gain(config, tmp_path, c0_factor: int, clamp: bool) -> tuple[float, float]:
+    """Case 1 (improved, dx = 10 mm) rolled about an axis 2.5 m from the tank, unramped, for 1.8 ms with
+    the energy check loosened: (largest K_rel - K_rel(0) - W over the frames, the start's stores
+    E_el(0) + E_wall(0)), J/m."""
+    from conftest import run_silently
+
+    out = tmp_path / f"c0x{c0_factor}_clamp_{clamp}"
+    run_silently(config("scene=case1", "method=improved", "run.dx=0.01", "excitation.axis_x=2.5", "run.t_end=0.0018",
+                        "run.output_dt=0.0001", f"eos.c0_factor={c0_factor}", f"boundary.clamp={str(clamp).lower()}",
+                        "run.guard_energy_tolerance=1"), out)
+    with xr.open_dataset(out / "sim.nc") as ds:
+        gain = ds.energy_kinetic.values - ds.energy_kinetic.values[0] - ds.energy_work.values
+        return float(gain.max()), float(ds.attrs["energy_elastic_initial"] + ds.attrs["energy_wall_initial"])
+
+
+def test_the_clamp_is_what_gains_energy_in_an_impulsive_start(config, tmp_path) -> None:
+    """The fluid gains at most the energy its start stores, K_rel - K_rel(0) - W <= E_el(0) + E_wall(0)
+    (sphframe/energy.py), unless a term outside that balance feeds it. In the impulsive off-axis roll
+    (the floor falls away at 0.87 m/s) the non-attractive clamp is that term: the falling floor stretches
+    the bottom rows into tension, and on an opening fluid-dummy pair the clamp has the dummy push the
+    leaving particle off as hard as its tension pulls, so the stretch is never paid for (session 51: of
+    the 1.94 J/m the dummies' force put in over 1.8 ms at c0_factor 10, 1.90 came from clamped pairs).
+    Measured: with the clamp 1.23 J/m against stores of 0.31 (c0_factor 10) and 8.1 against 3.1
+    (c0_factor 40); without it 0.11 and 0.07. (A clamp on closing pairs only also removed the gain, but
+    stopped the low fill's improved hard case at 0.66 rho0: docs/stability.md.)"""
+    for c0_factor in (10, 40):
+        clamped, stores = impulsive_gain(config, tmp_path, c0_factor, clamp=True)
+        free, _ = impulsive_gain(config, tmp_path, c0_factor, clamp=False)
+        assert clamped > 2 * stores, (c0_factor, clamped, stores)
+        assert free < stores, (c0_factor, free, stores)
