@@ -100,6 +100,10 @@ class Integrator(Plugin):
         stopped); '' when the step is within it or nothing was measured."""
         return ""
 
+    def step_note(self, h: float, c0: float, kernel: str) -> str:
+        """How the step is set, its Courant number and the measured bounds with ``kernel`` (for explain)."""
+        return "next dt"
+
     def start_levels(self, f: dict) -> None:
         """Every level in ``fields`` a copy of the field it starts as (a start from the lattice, and the
         clock's start after a relaxed start)."""
@@ -163,6 +167,16 @@ class AdaptiveStep(Integrator):
                 f"above {traditional:g}, the largest at which integrator {self.name!r} with kernel {kernel!r} held "
                 f"the still tank at rest for 4 s with traditional SPH ({improved:g} with improved SPH; "
                 f"docs/stability.md); {below} stays below it")
+
+    def step_note(self, h: float, c0: float, kernel: str) -> str:
+        courant, key = self.courant(h, c0)
+        fixed = self.p["dt_fixed"] > 0
+        note = f"{'fixed' if fixed else 'next adaptive'} dt, Courant number dt c0 / h {'=' if fixed else '<='} {courant:.3g} ({key})"
+        if kernel in self.held_courant:
+            traditional, improved = self.held_courant[kernel]
+            note += (f"; with kernel {kernel!r} this scheme held the still tank to {traditional:g} (traditional) and "
+                     f"{improved:g} (improved; docs/stability.md)")
+        return note
 
     def next_dt(self, h: float, c0: float, nu: float) -> float:
         p = self.p

@@ -467,7 +467,8 @@ def add_integrator(sim: "Simulation", g: Graph) -> None:
 
     g.add(Stage("integrate", integrate, ("x", "y", "u", "v", "rho", "ax", "ay", "drho", "dt") + levels,
                 ("x", "y", "u", "v", "rho", "t", "dt") + (levels if integ.evaluations == 1 else ()),
-                f"integrator {integ.name!r}: advance x, v, rho by dt; next adaptive dt",
+                f"integrator {integ.name!r}: advance x, v, rho by dt; "
+                f"{integ.step_note(d.h, d.c0, sim.plugins['kernel'].name)}",
                 doc=type(integ).__doc__ or ""))
 
 

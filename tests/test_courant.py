@@ -112,3 +112,17 @@ def test_a_step_within_the_bound_gets_no_such_hint(config) -> None:
     sim = Simulation.build(config("scene=still_tank", "integrator.cfl=0.55", "run.output=false"))
     sim.prepare()
     assert "Courant" not in sim.guard.describe(Violation("density out of band", -1, 0, 0.0), "sim.nc")
+
+
+def test_explain_gives_the_step_s_courant_number_and_the_bounds(config) -> None:
+    """explain=true tells how the step is set, its Courant number and the table's entries for the run's
+    scheme and kernel: the adaptive step's C_cfl, and a fixed step's dt c0 / h (1e-4 s x 19.81 / 0.012)."""
+    from sphframe.simulation import Simulation
+
+    adaptive = Simulation.build(config("scene=still_tank", "run.output=false")).graph.explain()
+    assert ("next adaptive dt, Courant number dt c0 / h <= 0.2 (integrator.cfl = 0.2); with kernel 'cubic_spline' "
+            "this scheme held the still tank to 0.55 (traditional) and 0.7 (improved; docs/stability.md)") in adaptive
+    fixed = Simulation.build(config("scene=still_tank", "integrator=symplectic", "integrator.dt_fixed=1e-4",
+                                    "kernel=wendland_c2", "run.output=false")).graph.explain()
+    assert ("fixed dt, Courant number dt c0 / h = 0.165 (integrator.dt_fixed = 0.0001 s); with kernel 'wendland_c2' "
+            "this scheme held the still tank to 0.3 (traditional) and 0.4 (improved; docs/stability.md)") in fixed
