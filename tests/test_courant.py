@@ -20,6 +20,10 @@ all 4 s, and every scheme held its bound and stopped on the energy guard 0.05 ab
     symplectic  wendland_c2     0.3          0.4
     symplectic  quintic_spline  0.35         0.5
 
+Neither side of the default suite's two checks is marginal: at its entry each scheme held the still tank
+for 12 s (Verlet 0.55, symplectic 0.3), and 0.05 above it the guard stopped it at t = 1.2 s (Verlet) and
+1.9 s (symplectic), well within the 4 s.
+
 The default integrator.cfl = 0.2 is below every entry. The default suite checks the cubic spline with
 traditional SPH (the baseline); the whole table runs with ``python -m pytest -m slow tests/test_courant.py``.
 """
