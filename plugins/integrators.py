@@ -58,8 +58,8 @@ def verlet_update(x, y, u, v, rho, u_old, v_old, rho_old, ax, ay, drho, kind, dt
 
 
 STEP_PARAMS = (
-    Param("cfl", float, 0.2, "acoustic Courant number C_cfl (the schemes held the still tank to 0.3-0.8: "
-          "docs/stability.md)", low=0.01, high=1.0),
+    Param("cfl", float, 0.2, "acoustic Courant number C_cfl (the schemes held the still tank and case 1 to "
+          "0.3-0.8: docs/stability.md)", low=0.01, high=1.0),
     Param("force_factor", float, 0.25, "force limit factor C_f", low=0.01, high=1.0),
     Param("viscous_factor", float, 0.125, "viscous limit factor C_v", low=0.01, high=0.5),
     Param("dt_max", float, 1e-3, "largest time step (s)", low=0.0, low_open=True),
@@ -137,12 +137,13 @@ class AdaptiveStep(Integrator):
             limits[f"the viscous limit C_v h^2 / nu at nu = {nu:.4g} m^2/s"] = p["viscous_factor"] * h * h / nu
         return limits
 
-    held_courant: dict[str, tuple[float, float]] = {}
-    """Per kernel, the largest Courant number C = dt c0 / h (in steps of 0.05 from 0.25) at which the scheme
-    held the still tank at rest for 4 s with traditional and with improved SPH (scene=still_tank, dx =
-    10 mm, h = 1.2 dx, integrator.cfl = C; the next 0.05 up stopped on the energy guard, except Verlet's
-    improved quintic, which held the largest tried, 0.8; session 51,
-    docs/stability.md, "How long a step each scheme holds")."""
+    held_courant: dict[str, dict[str, float]] = {}
+    """Per kernel, per measured run, the largest Courant number C = dt c0 / h (integrator.cfl = C, in
+    steps of 0.05 from 0.25) at which the scheme held it; the next 0.05 up stopped on the guard, except
+    Verlet's improved quintic still tank, which held the largest tried, 0.8 (session 51, docs/stability.md,
+    "How long a step each scheme holds"). The runs: "still tank" (scene=still_tank, dx = 10 mm, h = 1.2 dx,
+    4 s) and "case 1" (scene=case1, dx = 10 mm, h = 1.3 dx, two roll periods, 3.03 s), each with
+    "traditional" and "improved" SPH."""
 
     def courant(self, h: float, c0: float) -> tuple[float, str]:
         """The step's Courant number C = dt c0 / h and the key that sets it: dt_fixed c0 / h, or C_cfl
@@ -152,30 +153,33 @@ class AdaptiveStep(Integrator):
             return p["dt_fixed"] * c0 / h, f"integrator.dt_fixed = {p['dt_fixed']:g} s"
         return float(p["cfl"]), f"integrator.cfl = {p['cfl']:g}"
 
+    def held_text(self, kernel: str) -> str:
+        """The C held in each measured run with ``kernel``: '0.55 (still tank, traditional), ...'."""
+        return ", ".join(f"{c:g} ({run})" for run, c in self.held_courant[kernel].items())
+
     def courant_hint(self, h: float, c0: float, kernel: str) -> str:
-        """A step above the least Courant number this scheme held with ``kernel`` (:attr:`held_courant`)
-        names it, both bounds, and a step that stays below them."""
+        """A step above the least Courant number this scheme held with ``kernel`` in any measured run
+        (:attr:`held_courant`) names it, every run's bound, and a step that stays within them all."""
         if kernel not in self.held_courant:
             return ""
-        traditional, improved = self.held_courant[kernel]
+        least = min(self.held_courant[kernel].values())
         courant, key = self.courant(h, c0)
-        if courant <= traditional:
+        if courant <= least:
             return ""
-        below = (f"integrator.dt_fixed <= {traditional * h / c0:.3g} s" if self.p["dt_fixed"] > 0
-                 else f"integrator.cfl <= {traditional:g}")
+        below = (f"integrator.dt_fixed <= {least * h / c0:.3g} s" if self.p["dt_fixed"] > 0
+                 else f"integrator.cfl <= {least:g}")
         return (f"the step's Courant number dt c0 / h is {courant:.3g} ({key}, h = {h:.4g} m, c0 = {c0:.4g} m/s), "
-                f"above {traditional:g}, the largest at which integrator {self.name!r} with kernel {kernel!r} held "
-                f"the still tank at rest for 4 s with traditional SPH ({improved:g} with improved SPH; "
-                f"docs/stability.md); {below} stays below it")
+                f"above {least:g}, the least of the Courant numbers integrator {self.name!r} with kernel {kernel!r} "
+                f"held in the measured runs: {self.held_text(kernel)} (docs/stability.md); {below} stays within "
+                f"them all")
 
     def step_note(self, h: float, c0: float, kernel: str) -> str:
         courant, key = self.courant(h, c0)
         fixed = self.p["dt_fixed"] > 0
         note = f"{'fixed' if fixed else 'next adaptive'} dt, Courant number dt c0 / h {'=' if fixed else '<='} {courant:.3g} ({key})"
         if kernel in self.held_courant:
-            traditional, improved = self.held_courant[kernel]
-            note += (f"; with kernel {kernel!r} this scheme held the still tank to {traditional:g} (traditional) and "
-                     f"{improved:g} (improved; docs/stability.md)")
+            note += (f"; with kernel {kernel!r} this scheme held up to C = {self.held_text(kernel)} "
+                     f"(docs/stability.md)")
         return note
 
     def next_dt(self, h: float, c0: float, nu: float) -> float:
@@ -212,7 +216,12 @@ class Verlet(AdaptiveStep):
     """
 
     name = "verlet"
-    held_courant = {"cubic_spline": (0.55, 0.7), "wendland_c2": (0.4, 0.65), "quintic_spline": (0.45, 0.8)}
+    held_courant = {
+        "cubic_spline": {"still tank, traditional": 0.55, "still tank, improved": 0.7, "case 1, traditional": 0.65,
+                         "case 1, improved": 0.45},
+        "wendland_c2": {"still tank, traditional": 0.4, "still tank, improved": 0.65},
+        "quintic_spline": {"still tank, traditional": 0.45, "still tank, improved": 0.8},
+    }
     params = STEP_PARAMS + (Param("euler_every", int, 40, "an Euler step every N steps", low=1, high=1000),)
     fields = {"u_old": "u", "v_old": "v", "rho_old": "rho"}
     diffusion_density = "rho_old"
@@ -324,7 +333,12 @@ class Symplectic(AdaptiveStep):
     """
 
     name = "symplectic"
-    held_courant = {"cubic_spline": (0.3, 0.4), "wendland_c2": (0.3, 0.4), "quintic_spline": (0.35, 0.5)}
+    held_courant = {
+        "cubic_spline": {"still tank, traditional": 0.3, "still tank, improved": 0.4, "case 1, traditional": 0.35,
+                         "case 1, improved": 0.45},
+        "wendland_c2": {"still tank, traditional": 0.3, "still tank, improved": 0.4},
+        "quintic_spline": {"still tank, traditional": 0.35, "still tank, improved": 0.5},
+    }
     fields = {"x_n": "x", "y_n": "y", "u_n": "u", "v_n": "v", "rho_n": "rho"}
     evaluations = 2
 
