@@ -176,7 +176,8 @@ class AdaptiveStep(Integrator):
     def step_note(self, h: float, c0: float, kernel: str) -> str:
         courant, key = self.courant(h, c0)
         fixed = self.p["dt_fixed"] > 0
-        note = f"{'fixed' if fixed else 'next adaptive'} dt, Courant number dt c0 / h {'=' if fixed else '<='} {courant:.3g} ({key})"
+        note = (f"{'fixed' if fixed else 'next adaptive'} dt, Courant number dt c0 / h {'=' if fixed else '<='} "
+                f"{courant:.3g} ({key})")
         if kernel in self.held_courant:
             note += (f"; with kernel {kernel!r} this scheme held up to C = {self.held_text(kernel)} "
                      f"(docs/stability.md)")
