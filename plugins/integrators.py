@@ -142,8 +142,10 @@ class AdaptiveStep(Integrator):
     steps of 0.05 from 0.25) at which the scheme held it; the next 0.05 up stopped on the guard, except
     Verlet's improved quintic still tank, which held the largest tried, 0.8 (session 51, docs/stability.md,
     "How long a step each scheme holds"). The runs: "still tank" (scene=still_tank, dx = 10 mm, h = 1.2 dx,
-    4 s) and "case 1" (scene=case1, dx = 10 mm, h = 1.3 dx, two roll periods, 3.03 s), each with
-    "traditional" and "improved" SPH."""
+    4 s), and the paper's three cases at dx = 10 mm (h = 1.3 dx) for two roll periods: "case 1" (3.03 s),
+    "case 2" (2.22 s) and "case 1 baffle" (3.03 s); each with "traditional" and "improved" SPH, except the
+    baffle with traditional SPH, whose dynamic-wall plate lets a particle in at every C tried, 0.1 and
+    0.2 included (a known failure: tests/test_stability.py)."""
 
     def courant(self, h: float, c0: float) -> tuple[float, str]:
         """The step's Courant number C = dt c0 / h and the key that sets it: dt_fixed c0 / h, or C_cfl
@@ -168,10 +170,12 @@ class AdaptiveStep(Integrator):
             return ""
         below = (f"integrator.dt_fixed <= {least * h / c0:.3g} s" if self.p["dt_fixed"] > 0
                  else f"integrator.cfl <= {least:g}")
+        runs = self.held_courant[kernel]
+        setting = " and ".join(run for run, c in runs.items() if c == least)
         return (f"the step's Courant number dt c0 / h is {courant:.3g} ({key}, h = {h:.4g} m, c0 = {c0:.4g} m/s), "
-                f"above {least:g}, the least of the Courant numbers integrator {self.name!r} with kernel {kernel!r} "
-                f"held in the measured runs: {self.held_text(kernel)} (docs/stability.md); {below} stays within "
-                f"them all")
+                f"above {least:g}, the least that integrator {self.name!r} with kernel {kernel!r} held in {len(runs)} "
+                f"measured runs ({setting}; the others held up to {max(runs.values()):g}: docs/stability.md, "
+                f"explain=true); {below} stays within them all")
 
     def step_note(self, h: float, c0: float, kernel: str) -> str:
         courant, key = self.courant(h, c0)
@@ -219,7 +223,8 @@ class Verlet(AdaptiveStep):
     name = "verlet"
     held_courant = {
         "cubic_spline": {"still tank, traditional": 0.55, "still tank, improved": 0.7, "case 1, traditional": 0.65,
-                         "case 1, improved": 0.45},
+                         "case 1, improved": 0.45, "case 2, traditional": 0.7, "case 2, improved": 0.55,
+                         "case 1 baffle, improved": 0.55},
         "wendland_c2": {"still tank, traditional": 0.4, "still tank, improved": 0.65},
         "quintic_spline": {"still tank, traditional": 0.45, "still tank, improved": 0.8},
     }
@@ -336,7 +341,8 @@ class Symplectic(AdaptiveStep):
     name = "symplectic"
     held_courant = {
         "cubic_spline": {"still tank, traditional": 0.3, "still tank, improved": 0.4, "case 1, traditional": 0.35,
-                         "case 1, improved": 0.45},
+                         "case 1, improved": 0.45, "case 2, traditional": 0.35, "case 2, improved": 0.5,
+                         "case 1 baffle, improved": 0.5},
         "wendland_c2": {"still tank, traditional": 0.3, "still tank, improved": 0.4},
         "quintic_spline": {"still tank, traditional": 0.35, "still tank, improved": 0.5},
     }
