@@ -164,13 +164,13 @@ class AdaptiveStep(Integrator):
         (:attr:`held_courant`) names it, every run's bound, and a step that stays within them all."""
         if kernel not in self.held_courant:
             return ""
-        least = min(self.held_courant[kernel].values())
+        runs = self.held_courant[kernel]
+        least = min(runs.values())
         courant, key = self.courant(h, c0)
         if courant <= least:
             return ""
         below = (f"integrator.dt_fixed <= {least * h / c0:.3g} s" if self.p["dt_fixed"] > 0
                  else f"integrator.cfl <= {least:g}")
-        runs = self.held_courant[kernel]
         setting = " and ".join(run for run, c in runs.items() if c == least)
         return (f"the step's Courant number dt c0 / h is {courant:.3g} ({key}, h = {h:.4g} m, c0 = {c0:.4g} m/s), "
                 f"above {least:g}, the least that integrator {self.name!r} with kernel {kernel!r} held in {len(runs)} "

@@ -116,11 +116,18 @@ def configure(sim: "Simulation") -> None:
     v_gravity = math.sqrt(2.0 * max(g, 1e-12) * depth)
     v_ref = sim.fluid["v_max"] or max(v_gravity, wall_speed)
     c0 = sim.plugins["eos"].sound_speed(v_ref)
-    if sim.plugins["eos"].p.get("c0", 0.0) > 0:
+    set_by = c0_set_by(sim)
+    if set_by == "eos.c0":
         c0_from = "eos.c0"
     else:
-        where = ("fluid.v_max" if sim.fluid["v_max"] else f"the walls' peak speed ({moving})" if wall_speed > v_gravity
-                 else f"sqrt(2 g h), h = {depth:.4g} m" + (f"; the walls' peak speed {wall_speed:.3g} m/s" if wall_speed else ""))
+        if set_by == "fluid.v_max":
+            where = "fluid.v_max"
+        elif wall_speed > v_gravity:
+            where = f"the walls' peak speed ({moving})"
+        else:
+            where = f"sqrt(2 g h), h = {depth:.4g} m"
+            if wall_speed:
+                where += f"; the walls' peak speed {wall_speed:.3g} m/s"
         c0_from = f"{c0 / v_ref:g} x v_ref = {v_ref:.4g} m/s, from {where}"
     check_sound_speed(sim, c0, wall_speed, moving)
     rho0 = sim.fluid["rho0"]
@@ -160,6 +167,15 @@ def wall_peak_speed(sim: "Simulation", poly: np.ndarray) -> tuple[float, str]:
 MIN_SOUND_TO_WALL_SPEED = 3.0
 
 
+def c0_set_by(sim: "Simulation") -> str:
+    """Which key sets c0: 'eos.c0' (given), 'fluid.v_max' (c0_factor x the given largest speed) or
+    'derived' (the eos's c0 from v_ref = max(sqrt(2 g h), the walls' peak speed)); the messages that
+    name a key to raise (:func:`check_sound_speed`, :func:`check_start_in_band`) and explain's c0 read it."""
+    if sim.plugins["eos"].p.get("c0", 0.0) > 0:
+        return "eos.c0"
+    return "fluid.v_max" if sim.fluid["v_max"] > 0 else "derived"
+
+
 def check_sound_speed(sim: "Simulation", c0: float, wall_speed: float, moving: str) -> None:
     """c0 must be at least MIN_SOUND_TO_WALL_SPEED times the walls' peak speed: a wall near the sound
     speed compresses the weakly compressible fluid far beyond its 1 % (a density change of about Mach^2,
@@ -171,10 +187,11 @@ def check_sound_speed(sim: "Simulation", c0: float, wall_speed: float, moving: s
     eos = sim.plugins["eos"]
     why = (f"{moving} at up to {wall_speed:.4g} m/s, and c0 = {c0:.4g} m/s is less than "
            f"{MIN_SOUND_TO_WALL_SPEED:g} times that")
-    if eos.p.get("c0", 0.0) > 0:
+    set_by = c0_set_by(sim)
+    if set_by == "eos.c0":
         raise ConfigError(f"eos.c0 = {eos.p['c0']} is too slow: {why}; allowed: eos.c0 >= {need:.4g}, "
                           f"or eos.c0 = 0 to derive it")
-    if not sim.fluid["v_max"] > 0:
+    if set_by == "derived":
         raise ConfigError(f"eos = {eos.name!r} gives too slow a sound speed: {why}; allowed: an eos whose c0 "
                           f"is at least {need:.4g} m/s here")
     factor = c0 / sim.fluid["v_max"]
@@ -233,8 +250,9 @@ def check_neighbour_grid(sim: "Simulation", poly: np.ndarray, dx: float, support
         return
     exc = sim.plugins["excitation"]
     fits = max(room, 0.0) / GRID_BYTES_PER_CELL * cell * cell
+    travel = max(exc.reach())
     motion = ([f"angles up to {exc.max_angle():g} rad about ({exc.axis()[0]:.4g}, {exc.axis()[1]:.4g}) m"]
-              if exc.max_angle() > 0 else []) + ([f"translations up to {max(exc.reach()):.4g} m"] if max(exc.reach()) > 0 else [])
+              if exc.max_angle() > 0 else []) + ([f"translations up to {travel:.4g} m"] if travel > 0 else [])
     raise ConfigError(
         f"excitation {exc.name!r} sweeps the tank over a {size[0]:.4g} m x {size[1]:.4g} m box ({', '.join(motion)}), "
         f"and the neighbour grid over it needs {cells:.3g} cells of {cell:.3g} m, "
@@ -283,9 +301,10 @@ def check_start_in_band(sim: "Simulation") -> None:
         return
     need = math.sqrt(gamma * d.gravity * head / math.expm1(gamma * math.log1p(band)))  # B = rho0 c0^2 / gamma
     eos = sim.plugins["eos"]
-    if eos.p.get("c0", 0.0) > 0:
+    set_by = c0_set_by(sim)
+    if set_by == "eos.c0":
         source, key = f"eos.c0 = {eos.p['c0']}", "eos.c0"
-    elif sim.fluid["v_max"] > 0:
+    elif set_by == "fluid.v_max":
         source, key = f"fluid.v_max = {sim.fluid['v_max']} times eos.c0_factor", "fluid.v_max"
     else:
         source, key = f"eos.c0_factor = {eos.p.get('c0_factor')} times the largest expected speed", "eos.c0_factor"
